@@ -77,4 +77,50 @@ pub trait Tracker: Send {
     fn registration(&self) -> Option<Pose> {
         None
     }
+
+    /// The newest image of the camera the AR view is drawn over (the left
+    /// camera of a stereo rig), undistorted to a pinhole model, or `None`
+    /// for trackers without a camera.
+    fn camera_view(&self) -> Option<CameraView> {
+        None
+    }
+}
+
+/// A camera image for the AR background (§3.3.4): pixels undistorted to the
+/// pinhole [`PinholeIntrinsics`], so a renderer with the same intrinsics and
+/// the registration `T_C_B` overlays the virtual robot onto the real one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraView {
+    /// Image width (px).
+    pub width: u32,
+    /// Image height (px).
+    pub height: u32,
+    /// Row-major 8-bit grey pixels, `width × height` of them.
+    pub grey: std::sync::Arc<Vec<u8>>,
+    /// The pinhole model of `grey` (no distortion left).
+    pub intrinsics: PinholeIntrinsics,
+    /// Increases with every new image, so viewers re-upload only on change.
+    pub sequence: u64,
+}
+
+/// Pinhole intrinsics in pixels; the camera frame C has x right, y down,
+/// z forward (OpenCV), and pixel (u, v) = (fx·x/z + cx, fy·y/z + cy) with
+/// (0, 0) the centre of the top-left pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PinholeIntrinsics {
+    /// Focal length along u (px).
+    pub fx: f64,
+    /// Focal length along v (px).
+    pub fy: f64,
+    /// Principal point u (px).
+    pub cx: f64,
+    /// Principal point v (px).
+    pub cy: f64,
+}
+
+impl PinholeIntrinsics {
+    /// Pixel of a point in C, `None` behind the camera.
+    pub fn project(&self, p_c: &Point3<f64>) -> Option<(f64, f64)> {
+        (p_c.z > 0.0).then(|| (self.fx * p_c.x / p_c.z + self.cx, self.fy * p_c.y / p_c.z + self.cy))
+    }
 }
