@@ -13,7 +13,10 @@
 //! * [`resample`]: uniform-time samples of an optimised trajectory;
 //! * [`export`]: generic CSV and JSON exporters (robot languages come from
 //!   the robot plugin's [`exporters`](rpar_sdk::RobotModel::exporters));
-//! * [`command`]: the library entry of `rpar export`.
+//! * [`command`]: the library entry of `rpar export`;
+//! * [`plan`]: `rpar plan` and the editor's re-plan ([`plan::PlanContext`]);
+//! * [`session`]: editing sessions (task file + accepted events), atomic
+//!   save, autosave.
 //!
 //! SI units throughout; millimetres only in fields and functions named `_mm`.
 
@@ -22,6 +25,7 @@ pub mod error;
 pub mod export;
 pub mod plan;
 pub mod resample;
+pub mod session;
 pub mod simulate;
 pub mod tuning;
 

@@ -310,6 +310,15 @@ pub trait InteractionMode: Send {
     fn report_metrics(&self, _ctx: &ModeContext<'_>) -> BTreeMap<String, f64> {
         BTreeMap::new()
     }
+
+    /// A copy of the mode's present state, so a host can plan off its main
+    /// thread ([`path_request`](Self::path_request),
+    /// [`own_path`](Self::own_path), [`sample_path`](Self::sample_path) on
+    /// the copy) while the user keeps editing the original. Default: `None`
+    /// (the host samples on its main thread).
+    fn snapshot(&self) -> Option<Box<dyn InteractionMode>> {
+        None
+    }
 }
 
 /// A path a mode supplies itself (see [`InteractionMode::own_path`]).

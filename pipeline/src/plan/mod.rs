@@ -300,6 +300,8 @@ pub struct Planner {
     pub ids: Vec<String>,
     /// Settings.
     pub task: TaskSettings,
+    /// The task file as read (the base of a session, see [`crate::session`]).
+    pub file: TaskFile,
 }
 
 /// The settings a re-plan needs.
@@ -325,6 +327,83 @@ pub struct Replan {
     pub points: Vec<nalgebra::Point3<f64>>,
     /// Joint path, trajectory and simulation, when the checks passed.
     pub plan: Option<(JointPath, Trajectory, Option<SimReport>)>,
+}
+
+/// The providers and settings of a re-plan without the mode (cheap to
+/// clone, `Send`): a host plans a mode snapshot
+/// ([`InteractionMode::snapshot`]) with it off its main thread.
+#[derive(Clone)]
+pub struct PlanContext {
+    /// The robot.
+    pub robot: Arc<dyn RobotModel>,
+    /// The interpolator.
+    pub interpolator: Arc<dyn Interpolator>,
+    /// The optimiser.
+    pub optimizer: Arc<dyn Optimizer>,
+    /// Settings.
+    pub task: TaskSettings,
+}
+
+impl PlanContext {
+    /// The context a mode sees.
+    pub fn mode_context(&self) -> ModeContext<'_> {
+        ModeContext { robot: Some(&*self.robot), interpolator: Some(&*self.interpolator) }
+    }
+
+    /// Fit → samples → checks → joint path → optimise (κ of the task) →
+    /// simulate (when `simulate`), for `mode`'s present path request.
+    pub fn replan(&self, mode: &dyn InteractionMode, simulate: bool) -> Result<Replan, PlanFailure> {
+        let req = mode.path_request().ok_or(PlanFailure::NoPath)?;
+        let ctx = self.mode_context();
+        // A mode that fits its own path (a traced curve, §5.3.2) supplies it
+        // with its segment stamps; otherwise fit the request points.
+        let (path, stamps) = match mode.own_path(&ctx) {
+            Some(own) => (own.path, own.stamps),
+            None => (self.interpolator.fit(&req.points, &req.fit).map_err(|e| stage("fit")(&e))?, chord_stamps(&req.points)),
+        };
+        let n = self.task.plan.segments;
+        let s = path.arc_length_samples(2 * n);
+        let samples = mode.sample_path(&*path, &s, &ctx).map_err(|e| stage("sample")(&e))?;
+        let plan = match (&samples.q, samples.issues.is_empty()) {
+            (Some(q), true) => {
+                let jp = jointpath::from_samples(n, q).map_err(|e| stage("joint-path")(&e))?;
+                let params = OptimizerParams { kappa_tau: self.task.plan.kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
+                let traj = self.optimizer.optimize(&*self.robot, &jp, self.robot.limits(), &params).map_err(|e| stage("optimise")(&e))?;
+                let sim = if simulate { Some(self.simulate(&traj)?) } else { None };
+                Some((jp, traj, sim))
+            }
+            _ => None,
+        };
+        Ok(Replan { path, samples, stamps, points: req.points, plan })
+    }
+
+    /// The trajectory of `jp` at `kappa_tau` (κ_v of the task).
+    pub fn optimize(&self, jp: &JointPath, kappa_tau: f64) -> Result<Trajectory, PlanFailure> {
+        let params = OptimizerParams { kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
+        self.optimizer.optimize(&*self.robot, jp, self.robot.limits(), &params).map_err(|e| stage("optimise")(&format!("κ_τ = {kappa_tau}: {e}")))
+    }
+
+    /// The simulation settings of the task (gains default to the robot
+    /// preset's when their size fits, else Kp 50 / Kd 10 per joint).
+    pub fn sim_config(&self) -> SimConfig {
+        let period = self.task.sim.control_period_s.unwrap_or(self.task.plan.period_s);
+        let mut cfg = SimConfig { control_period: period, law: self.task.sim.law, ..SimConfig::default() };
+        if self.robot.dof() != cfg.gains.dof() && self.task.sim.kp.is_none() {
+            cfg.gains = crate::simulate::Gains { kp: vec![50.0; self.robot.dof()], kd: vec![10.0; self.robot.dof()] };
+        }
+        if let Some(kp) = &self.task.sim.kp {
+            cfg.gains.kp = kp.clone();
+        }
+        if let Some(kd) = &self.task.sim.kd {
+            cfg.gains.kd = kd.clone();
+        }
+        cfg
+    }
+
+    /// Simulates `traj` with the task's controller.
+    pub fn simulate(&self, traj: &Trajectory) -> Result<SimReport, PlanFailure> {
+        simulate_trajectory(&*self.robot, traj, self.robot.limits(), &self.sim_config()).map_err(|e| stage("simulate")(&e))
+    }
 }
 
 /// The registry of every built-in provider the pipeline links.
@@ -370,13 +449,18 @@ impl Planner {
 
     /// As [`from_task`](Self::from_task), from the file's text.
     pub fn from_task_str(text: &str, file: &str, assets_root: &Path) -> Result<Self, PlanFailure> {
+        Self::from_task_with(text, file, &builtin_registry(assets_root))
+    }
+
+    /// As [`from_task_str`](Self::from_task_str), creating the providers
+    /// from `registry` (a host's own, e.g. with dynamically loaded plugins).
+    pub fn from_task_with(text: &str, file: &str, registry: &Registry) -> Result<Self, PlanFailure> {
         let t: TaskFile = ron::from_str(text).map_err(|e| PlanFailure::TaskSyntax {
             file: file.to_owned(),
             line: e.span.start.line,
             column: e.span.start.col,
             message: e.code.to_string(),
         })?;
-        let registry = builtin_registry(assets_root);
         let prov = |what: &'static str| move |e: rpar_sdk::RegistryError| PlanFailure::Provider { file: file.to_owned(), what, message: e.to_string() };
         let robot: Arc<dyn RobotModel> = Arc::from(registry.create::<RobotKind>(&t.robot, &config(&t.robot_options)).map_err(prov("robot"))?);
         let default = |k| registry.default_id(k).map(|i| i.to_string()).unwrap_or_default();
@@ -399,6 +483,12 @@ impl Planner {
             PlanFailure::ModeSection { file: file.to_owned(), line, column, field: e.field, message: e.message }
         })?;
         for (index, ev) in t.events.iter().enumerate() {
+            if let Some((w, x, y, z)) = ev.quat_wxyz {
+                let norm = (w * w + x * x + y * y + z * z).sqrt();
+                if !((norm - 1.0).abs() <= 1e-6) {
+                    return Err(PlanFailure::Event { file: file.to_owned(), index, time: ev.time_s, message: format!("quat_wxyz has norm {norm}, expected a unit quaternion") });
+                }
+            }
             mode.handle(&ev.to_event(), &ctx).map_err(|e| PlanFailure::Event { file: file.to_owned(), index, time: ev.time_s, message: e.to_string() })?;
         }
         if t.plan.segments < 2 || t.plan.segments > 100_000 {
@@ -434,12 +524,24 @@ impl Planner {
             mode,
             ids: vec![t.robot.clone(), t.mode.clone(), interp_id, opt_id],
             task: TaskSettings { name: t.name.clone(), plan: t.plan.clone(), sim: t.simulation.clone() },
+            file: t,
         })
     }
 
     /// The context the mode sees.
     pub fn context(&self) -> ModeContext<'_> {
         ModeContext { robot: Some(&*self.robot), interpolator: Some(&*self.interpolator) }
+    }
+
+    /// The shared providers and settings, detached from the mode: what a
+    /// host needs to re-plan a mode snapshot on another thread.
+    pub fn plan_context(&self) -> PlanContext {
+        PlanContext {
+            robot: self.robot.clone(),
+            interpolator: self.interpolator.clone(),
+            optimizer: self.optimizer.clone(),
+            task: self.task.clone(),
+        }
     }
 
     /// Fit → samples → checks → joint path → optimise (κ of the task) →
@@ -449,48 +551,12 @@ impl Planner {
     }
 
     fn replan_with(&self, simulate: bool) -> Result<Replan, PlanFailure> {
-        let req = self.mode.path_request().ok_or(PlanFailure::NoPath)?;
-        // A mode that fits its own path (a traced curve, §5.3.2) supplies it
-        // with its segment stamps; otherwise fit the request points.
-        let (path, stamps) = match self.mode.own_path(&self.context()) {
-            Some(own) => (own.path, own.stamps),
-            None => (self.interpolator.fit(&req.points, &req.fit).map_err(|e| stage("fit")(&e))?, chord_stamps(&req.points)),
-        };
-        let n = self.task.plan.segments;
-        let s = path.arc_length_samples(2 * n);
-        let samples = self.mode.sample_path(&*path, &s, &self.context()).map_err(|e| stage("sample")(&e))?;
-        let plan = match (&samples.q, samples.issues.is_empty()) {
-            (Some(q), true) => {
-                let jp = jointpath::from_samples(n, q).map_err(|e| stage("joint-path")(&e))?;
-                let params = OptimizerParams { kappa_tau: self.task.plan.kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
-                let traj = self.optimizer.optimize(&*self.robot, &jp, self.robot.limits(), &params).map_err(|e| stage("optimise")(&e))?;
-                let sim = if simulate { Some(self.simulate(&traj)?) } else { None };
-                Some((jp, traj, sim))
-            }
-            _ => None,
-        };
-        Ok(Replan { path, samples, stamps, points: req.points, plan })
+        self.plan_context().replan(&*self.mode, simulate)
     }
 
-    /// The simulation settings of the task (gains default to the robot
-    /// preset's when their size fits, else Kp 50 / Kd 10 per joint).
+    /// The simulation settings of the task (see [`PlanContext::sim_config`]).
     pub fn sim_config(&self) -> SimConfig {
-        let period = self.task.sim.control_period_s.unwrap_or(self.task.plan.period_s);
-        let mut cfg = SimConfig { control_period: period, law: self.task.sim.law, ..SimConfig::default() };
-        if self.robot.dof() != cfg.gains.dof() && self.task.sim.kp.is_none() {
-            cfg.gains = crate::simulate::Gains { kp: vec![50.0; self.robot.dof()], kd: vec![10.0; self.robot.dof()] };
-        }
-        if let Some(kp) = &self.task.sim.kp {
-            cfg.gains.kp = kp.clone();
-        }
-        if let Some(kd) = &self.task.sim.kd {
-            cfg.gains.kd = kd.clone();
-        }
-        cfg
-    }
-
-    fn simulate(&self, traj: &Trajectory) -> Result<SimReport, PlanFailure> {
-        simulate_trajectory(&*self.robot, traj, self.robot.limits(), &self.sim_config()).map_err(|e| stage("simulate")(&e))
+        self.plan_context().sim_config()
     }
 
     /// The §4.5.3 loop on `jp` (thesis ladder unless the task gives one):

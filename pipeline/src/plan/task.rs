@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use ron::value::RawValue;
 use rpar_sdk::{Frame, Pose, ProbeAction, ProbeEvent};
 use serde::{Deserialize, Serialize};
@@ -23,21 +23,40 @@ pub struct ScriptedEvent {
     /// The action, if any.
     #[serde(default)]
     pub action: Option<ProbeAction>,
+    /// Tip orientation in B as a unit quaternion (w, x, y, z); absent: identity.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quat_wxyz: Option<(f64, f64, f64, f64)>,
 }
 
 impl ScriptedEvent {
-    /// The SDK event (tip orientation: identity in B).
+    /// The SDK event (tip orientation: `quat_wxyz`, else identity in B).
     pub fn to_event(&self) -> ProbeEvent {
+        let rotation = self
+            .quat_wxyz
+            .map(|(w, x, y, z)| UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)))
+            .unwrap_or_else(UnitQuaternion::identity);
         ProbeEvent {
             time: self.time_s,
             tip: self.tip_mm.map(|(x, y, z)| {
-                Pose::new(
-                    Frame::Base,
-                    Frame::Tip,
-                    Isometry3::from_parts(Translation3::new(x * 1e-3, y * 1e-3, z * 1e-3), UnitQuaternion::identity()),
-                )
+                Pose::new(Frame::Base, Frame::Tip, Isometry3::from_parts(Translation3::new(x * 1e-3, y * 1e-3, z * 1e-3), rotation))
             }),
             action: self.action,
+        }
+    }
+
+    /// The event as written in a task or session file (tip in B, mm; the
+    /// orientation kept unless it is the identity).
+    pub fn from_event(e: &ProbeEvent) -> Self {
+        let tip = e.tip.as_ref();
+        let q = tip.map(|p| p.iso.rotation);
+        Self {
+            time_s: e.time,
+            tip_mm: tip.map(|p| {
+                let t = p.translation();
+                (t.x * 1e3, t.y * 1e3, t.z * 1e3)
+            }),
+            action: e.action,
+            quat_wxyz: q.filter(|q| q.angle() != 0.0).map(|q| (q.w, q.i, q.j, q.k)),
         }
     }
 }
@@ -102,7 +121,7 @@ impl Default for TuningSettings {
 }
 
 /// A task file. Unknown fields are errors.
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(rename = "Task", deny_unknown_fields)]
 pub struct TaskFile {
     /// Task name, for the report.

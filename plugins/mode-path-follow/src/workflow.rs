@@ -125,6 +125,7 @@ pub struct CurveStats {
 }
 
 /// The path-following mode.
+#[derive(Clone)]
 pub struct PathFollowMode {
     settings: Settings,
     robot: Option<SerialRobot>,
@@ -642,6 +643,10 @@ pub fn tool_length(robot: &dyn RobotModel) -> Option<f64> {
 }
 
 impl InteractionMode for PathFollowMode {
+    fn snapshot(&self) -> Option<Box<dyn InteractionMode>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn steps(&self) -> Vec<StepInfo> {
         Step::ALL.iter().map(|s| s.info()).collect()
     }

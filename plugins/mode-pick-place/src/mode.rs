@@ -69,6 +69,7 @@ pub enum Selection {
 }
 
 /// The pick-and-place interaction mode.
+#[derive(Clone)]
 pub struct PickPlaceMode {
     step: usize,
     edit: Edit,
@@ -453,6 +454,10 @@ pub fn describe_reason(r: &IssueReason) -> String {
 }
 
 impl InteractionMode for PickPlaceMode {
+    fn snapshot(&self) -> Option<Box<dyn InteractionMode>> {
+        Some(Box::new(self.clone()))
+    }
+
     fn steps(&self) -> Vec<StepInfo> {
         STEPS.iter().map(|(id, title, hint)| StepInfo { id: (*id).into(), title: (*title).into(), hint: (*hint).into() }).collect()
     }

@@ -1,0 +1,114 @@
+//! Editing sessions: accepted events appended, save → open → save gives
+//! the same file and the same mode state; corrupted files are located
+//! errors; autosaves are found again.
+#![allow(missing_docs, clippy::unwrap_used)]
+
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rpar_pipeline::plan::{PlanFailure, builtin_registry, repo_assets_root};
+use rpar_pipeline::session::{Session, SessionError, autosave_file, latest_autosave};
+use rpar_sdk::{Frame, InteractionMode, Pose, ProbeAction, ProbeEvent};
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("rpar-session-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn event(time: f64, p_mm: [f64; 3], rotation: UnitQuaternion<f64>, action: Option<ProbeAction>) -> ProbeEvent {
+    let iso = Isometry3::from_parts(Translation3::new(p_mm[0] * 1e-3, p_mm[1] * 1e-3, p_mm[2] * 1e-3), rotation);
+    ProbeEvent { time, tip: Some(Pose::new(Frame::Base, Frame::Tip, iso)), action }
+}
+
+fn request_points(mode: &dyn InteractionMode) -> Vec<Point3<f64>> {
+    mode.path_request().map(|r| r.points).unwrap_or_default()
+}
+
+#[test]
+fn sessions_round_trip_events_and_state() {
+    let dir = tmp("round-trip");
+    let registry = builtin_registry(&repo_assets_root());
+    let task = repo_assets_root().join("tasks/case1-pick-and-place.ron");
+    let (mut session, mut planner) = Session::open(&task, &registry).unwrap();
+    assert_eq!(session.path.as_deref(), Some(task.as_path()));
+    let before = request_points(&*planner.mode);
+    assert_eq!(before.len(), 8, "start, six control points, goal");
+
+    // Delete the third control point, then insert one in a gap; a tilted
+    // probe checks that orientations survive the file.
+    let tilt = UnitQuaternion::from_scaled_axis(Vector3::new(0.3, -0.2, 0.1));
+    let edits = [
+        event(1.0, [260.8, -69.9, 425.0], tilt, Some(ProbeAction::Delete)),
+        event(2.0, [255.0, 0.0, 440.0], UnitQuaternion::identity(), Some(ProbeAction::Insert)),
+    ];
+    for e in &edits {
+        planner.mode.handle(e, &rpar_sdk::mode::ModeContext { robot: Some(&*planner.robot), interpolator: Some(&*planner.interpolator) }).unwrap();
+        session.record(e);
+    }
+    let edited = request_points(&*planner.mode);
+    assert_eq!(edited.len(), 8);
+    assert_ne!(edited, before);
+    assert!(edited.iter().any(|p| (p - Point3::new(0.255, 0.0, 0.44)).norm() < 1e-9), "inserted point present");
+    let q = session.task.events[0].quat_wxyz.expect("tilt kept");
+    assert!((UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.0, q.1, q.2, q.3)).angle_to(&tilt)) < 1e-12);
+    assert_eq!(session.task.events[1].quat_wxyz, None, "identity is not written");
+
+    let file = dir.join("edited.ron");
+    session.save(&file).unwrap();
+    let text = std::fs::read_to_string(&file).unwrap();
+    let (mut reopened, replanner) = Session::open(&file, &registry).unwrap();
+    let replayed = request_points(&*replanner.mode);
+    assert_eq!(replayed.len(), edited.len());
+    for (a, b) in replayed.iter().zip(&edited) {
+        assert!((a - b).norm() < 1e-12, "replayed state equals the edited one: {a} vs {b}");
+    }
+    assert_eq!(replanner.mode.current_step(), planner.mode.current_step());
+    assert_eq!(reopened.to_ron().unwrap(), text, "save → open → save is the same file");
+    reopened.save(&file).unwrap();
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), text);
+    // No temporary file is left behind.
+    let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(names.len(), 1, "{names:?}");
+}
+
+#[test]
+fn a_corrupted_session_is_a_located_error_and_the_autosave_is_found() {
+    let dir = tmp("corrupt");
+    let registry = builtin_registry(&repo_assets_root());
+    let task = repo_assets_root().join("tasks/case1-pick-and-place.ron");
+    let (mut session, _) = Session::open(&task, &registry).unwrap();
+    let file = dir.join("work.ron");
+    session.save(&file).unwrap();
+    let autosaves = dir.join("autosave");
+    let auto = session.autosave(&autosaves).unwrap();
+    assert_eq!(auto, autosave_file(&autosaves, Some(&file)));
+
+    // Truncate the saved session in the middle.
+    let text = std::fs::read_to_string(&file).unwrap();
+    std::fs::write(&file, &text[..text.len() / 2]).unwrap();
+    match Session::open(&file, &registry) {
+        Err(SessionError::Invalid(PlanFailure::TaskSyntax { file: f, line, .. })) => {
+            assert!(f.ends_with("work.ron"));
+            assert!(line > 1);
+        }
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(_) => panic!("a truncated session must not open"),
+    }
+    let (found, _) = latest_autosave(&autosaves, Some(&file)).expect("autosave offered");
+    assert_eq!(found, auto);
+    assert!(Session::open(&found, &registry).is_ok(), "the autosave opens");
+    assert!(latest_autosave(&autosaves, Some(&dir.join("other.ron"))).is_none());
+
+    // An event whose quaternion is not unit is rejected with its index.
+    let bad = text.replacen("events: [", "events: [(time_s: 0.5, tip_mm: Some((200.0, 0.0, 400.0)), quat_wxyz: Some((2.0, 0.0, 0.0, 0.0))),", 1);
+    assert_ne!(bad, text);
+    match Session::from_str(&bad, "bad.ron", &registry) {
+        Err(SessionError::Invalid(PlanFailure::Event { index: 0, message, .. })) => assert!(message.contains("unit quaternion"), "{message}"),
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(_) => panic!("a non-unit quaternion must not load"),
+    }
+    // Missing files name the path.
+    let missing = dir.join("nope.ron");
+    let e = Session::open(&missing, &registry).err().expect("error");
+    assert!(e.to_string().contains("nope.ron"), "{e}");
+}
