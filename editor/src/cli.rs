@@ -55,6 +55,67 @@ pub struct EditArgs {
     /// Window size in pixels, `WIDTHxHEIGHT`.
     #[arg(long, default_value = "1280x800", value_parser = parse_size)]
     pub size: (u32, u32),
+    /// Task or session file to open (default: the pick-and-place case study).
+    #[arg(value_name = "TASK.ron")]
+    pub task: Option<PathBuf>,
+    /// Open no task: the default providers, nothing to plan yet.
+    #[arg(long, conflicts_with = "task")]
+    pub no_task: bool,
+    /// Drive the probe with the mouse and keyboard (`tracker/virtual`)
+    /// instead of the synthetic stereo camera.
+    #[arg(long)]
+    pub virtual_probe: bool,
+    /// Option of the tracker, `KEY=VALUE` (repeatable), e.g.
+    /// `--tracker-option source=devices:0,1 --tracker-option calib=stereo.yaml`.
+    #[arg(long = "tracker-option", value_name = "KEY=VALUE")]
+    pub tracker_options: Vec<String>,
+}
+
+/// The synthetic stereo camera of the default run: the real tracker on
+/// rendered images of a recorded probe motion over the case study.
+pub const DEMO_TRACKER: &str = "tracker/stereo-marker-cube";
+
+/// The provider selection of `rpar edit`: `--use` ids; the tracker from
+/// `--virtual-probe`, `--tracker-option`, or the demo camera replay when
+/// its asset files exist.
+pub fn edit_selection(args: &EditArgs, assets_root: &std::path::Path, registry: &Registry) -> Result<Selection, String> {
+    let mut selection = selection_from(&args.providers).map_err(|e| e.to_string())?;
+    let chosen = args.providers.iter().find(|p| p.starts_with("tracker/")).cloned();
+    let mut options = ProviderConfig::default();
+    for kv in &args.tracker_options {
+        let (k, v) = kv.split_once('=').ok_or_else(|| format!("--tracker-option {kv:?}: expected KEY=VALUE"))?;
+        options = options.with(k, v);
+    }
+    let id = match (args.virtual_probe, chosen) {
+        (true, _) => "tracker/virtual".to_owned(),
+        (false, Some(id)) => id,
+        (false, None) if registry.info(DEMO_TRACKER).is_some() => {
+            if args.tracker_options.is_empty() {
+                let replay = assets_root.join("tracking/demo-probe-case1.json");
+                let registration = assets_root.join("tracking/registration-demo.json");
+                if replay.is_file() && registration.is_file() {
+                    options = options
+                        .with("source", "synthetic")
+                        .with("replay", &replay.display().to_string())
+                        .with("registration", &registration.display().to_string());
+                }
+            }
+            DEMO_TRACKER.to_owned()
+        }
+        (false, None) if args.tracker_options.is_empty() => return Ok(selection),
+        (false, None) => return Err("--tracker-option needs a tracker: pass --use tracker/… too".into()),
+    };
+    selection = selection.select(&id, options).map_err(|e| e.to_string())?;
+    Ok(selection)
+}
+
+/// The file `rpar edit` opens: the given one, none with `--no-task`, else
+/// the pick-and-place case study.
+pub fn edit_task(args: &EditArgs, assets_root: &std::path::Path) -> Option<PathBuf> {
+    if args.no_task {
+        return None;
+    }
+    Some(args.task.clone().unwrap_or_else(|| assets_root.join("tasks/case1-pick-and-place.ron")))
 }
 
 /// Options of `rpar plugins`.

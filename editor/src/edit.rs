@@ -10,12 +10,16 @@ use bevy::window::WindowResolution;
 use bevy_egui::EguiPlugin;
 use rpar_sdk::{Registry, Selection};
 
+use crate::ar_view::ArViewPlugin;
 use crate::interaction::InteractionPlugin;
 use crate::overlay_view::OverlayViewPlugin;
 use crate::panels::PanelsPlugin;
+use crate::plan_view::PlanViewPlugin;
+use crate::planning_panels::PlanningPanelsPlugin;
 use crate::providers::ProvidersPlugin;
 use crate::replan::ReplanPlugin;
 use crate::robot_view::RobotViewPlugin;
+use crate::session::SessionPlugin;
 use crate::viewport::ViewportPlugin;
 
 /// Options of the editor window.
@@ -27,6 +31,10 @@ pub struct EditOptions {
     pub screenshot_frame: u32,
     /// Window size (physical pixels).
     pub size: (u32, u32),
+    /// Task or session file to open.
+    pub task: Option<PathBuf>,
+    /// Autosave folder (default: [`rpar_pipeline::session::autosave_dir`]).
+    pub autosave_dir: Option<PathBuf>,
 }
 
 /// Runs the editor until the window closes. Returns the app's exit status.
@@ -43,10 +51,15 @@ pub fn run(registry: Arc<Registry>, selection: Selection, options: EditOptions) 
     .insert_resource(ClearColor(Color::srgb(0.11, 0.12, 0.14)))
     .add_plugins(EguiPlugin::default())
     .add_plugins(ProvidersPlugin {
-        registry,
+        registry: registry.clone(),
         selection,
     })
-    .add_plugins((ViewportPlugin, RobotViewPlugin, OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PanelsPlugin));
+    .add_plugins(SessionPlugin {
+        registry,
+        task: options.task.clone(),
+        autosave_dir: options.autosave_dir.clone().unwrap_or_else(rpar_pipeline::session::autosave_dir),
+    })
+    .add_plugins((ViewportPlugin, ArViewPlugin, RobotViewPlugin, OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin, PanelsPlugin, PlanningPanelsPlugin));
     if let Some(path) = options.screenshot {
         app.insert_resource(ScreenshotRequest {
             path,

@@ -23,6 +23,7 @@ impl Plugin for InteractionPlugin {
         app.init_resource::<ProbeState>()
             .init_resource::<ModeFeedback>()
             .init_resource::<PendingActions>()
+            .init_resource::<AcceptedEvents>()
             .init_state::<WorkflowStep>()
             .add_systems(Startup, publish_initial_overlay)
             .add_systems(Update, (poll_tracker, keyboard_actions, drive_mode).chain());
@@ -54,6 +55,11 @@ pub struct ModeFeedback {
 /// Actions queued for the mode this frame (from keys, panels or tests).
 #[derive(Resource, Debug, Clone, Default)]
 pub struct PendingActions(pub Vec<ProbeAction>);
+
+/// Events the mode accepted this frame (the session records them, so
+/// replaying them restores the state).
+#[derive(Resource, Debug, Clone, Default)]
+pub struct AcceptedEvents(pub Vec<ProbeEvent>);
 
 /// The editor's key bindings: key (with Ctrl?) → action.
 pub const KEY_BINDINGS: [(KeyCode, bool, ProbeAction, &str); 10] = [
@@ -113,6 +119,7 @@ fn drive_mode(
     probe: Res<ProbeState>,
     mut pending: ResMut<PendingActions>,
     mut feedback: ResMut<ModeFeedback>,
+    mut accepted: ResMut<AcceptedEvents>,
     mut overlay: ResMut<ActiveOverlay>,
     step: Res<State<WorkflowStep>>,
     mut next_step: ResMut<NextState<WorkflowStep>>,
@@ -139,7 +146,12 @@ fn drive_mode(
             tip: tip.clone(),
             action,
         };
-        match mode.handle(&event, &ctx) {
+        let response = mode.handle(&event, &ctx);
+        // Motion that changed nothing is not part of the session.
+        if matches!(&response, Ok(r) if action.is_some() || *r != ModeResponse::Unchanged) {
+            accepted.0.push(event.clone());
+        }
+        match response {
             Ok(ModeResponse::Unchanged) => {}
             Ok(ModeResponse::OverlayChanged) => redraw = true,
             Ok(ModeResponse::PathChanged) => {

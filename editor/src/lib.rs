@@ -7,6 +7,7 @@
 //!
 //! [`Registry`]: rpar_sdk::Registry
 
+pub mod ar_view;
 pub mod assets;
 pub mod builtins;
 pub mod cli;
@@ -23,9 +24,12 @@ pub mod frames;
 pub mod interaction;
 pub mod overlay_view;
 pub mod panels;
+pub mod plan_view;
+pub mod planning_panels;
 pub mod providers;
 pub mod replan;
 pub mod robot_view;
+pub mod session;
 pub mod viewport;
 
 pub use providers::{ProviderRegistry, Providers, ProvidersPlugin};

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use clap::Parser;
 use rpar_editor::assets::assets_root;
 use rpar_editor::builtins::builtin_registry;
-use rpar_editor::cli::{Cli, Command, EditArgs, selection_from, write_plugin_listing};
+use rpar_editor::cli::{Cli, Command, EditArgs, edit_selection, edit_task, write_plugin_listing};
 use rpar_editor::edit::{self, EditOptions};
 
 fn main() -> ExitCode {
@@ -43,7 +43,7 @@ fn main() -> ExitCode {
         #[cfg(feature = "tracker-markercube")]
         Command::Track(args) => report("rpar track", rpar_editor::cmd_track::run(&args)),
         Command::Edit(args) => {
-            let selection = match selection_from(&args.providers) {
+            let selection = match edit_selection(&args, &assets, &registry) {
                 Ok(s) => s,
                 Err(e) => {
                     eprintln!("rpar edit: {e}");
@@ -54,6 +54,8 @@ fn main() -> ExitCode {
                 screenshot: args.screenshot,
                 screenshot_frame: args.screenshot_frame,
                 size: args.size,
+                task: edit_task(&args, &assets),
+                autosave_dir: None,
             };
             match edit::run(Arc::new(registry), selection, options) {
                 bevy::app::AppExit::Success => ExitCode::SUCCESS,

@@ -13,15 +13,44 @@ use std::sync::Arc;
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 
+use rpar_pipeline::SimReport;
+use rpar_pipeline::plan::Replan;
+use rpar_sdk::Trajectory;
+
 use crate::interaction::ModeFeedback;
 
 /// A plan computed in the background: what the view shows.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Clone, Default)]
 pub struct PlanOutcome {
     /// One-line summary (duration, checks) for the panels.
     pub summary: String,
     /// Duration of the optimised trajectory (s), if planning got that far.
     pub duration: Option<f64>,
+    /// The fitted path, its samples and checks, and the joint path,
+    /// trajectory and simulation when the checks passed.
+    pub replan: Option<Arc<Replan>>,
+    /// The κ_τ ladder on the same joint path (κ_τ, trajectory or why not).
+    pub ladder: Vec<(f64, Result<Trajectory, String>)>,
+    /// Wall time of the job (ms).
+    pub compute_ms: f64,
+}
+
+impl std::fmt::Debug for PlanOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PlanOutcome").field("summary", &self.summary).field("duration", &self.duration).finish_non_exhaustive()
+    }
+}
+
+impl PlanOutcome {
+    /// The optimised trajectory, if any.
+    pub fn trajectory(&self) -> Option<&Trajectory> {
+        self.replan.as_ref()?.plan.as_ref().map(|(_, t, _)| t)
+    }
+
+    /// The simulation of the trajectory, if run.
+    pub fn simulation(&self) -> Option<&SimReport> {
+        self.replan.as_ref()?.plan.as_ref()?.2.as_ref()
+    }
 }
 
 /// The work of one re-plan, built on the main thread from a snapshot of the
@@ -130,6 +159,7 @@ mod tests {
                     Ok(PlanOutcome {
                         summary: format!("plan of generation {generation}"),
                         duration: Some(generation as f64),
+                        ..PlanOutcome::default()
                     })
                 }) as PlanJob)
             })))

@@ -19,8 +19,12 @@ pub struct RobotViewPlugin;
 impl Plugin for RobotViewPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<RobotConfiguration>()
+            .init_resource::<LinkHighlight>()
             .add_systems(Startup, spawn_link_meshes)
-            .add_systems(Update, (pose_links, draw_skeleton).chain());
+            .add_systems(Update, (pose_links, colour_links));
+        if app.is_plugin_added::<bevy::gizmos::GizmoPlugin>() {
+            app.add_systems(Update, draw_skeleton.after(pose_links));
+        }
     }
 }
 
@@ -28,6 +32,14 @@ impl Plugin for RobotViewPlugin {
 /// Empty until a robot is active; then zero clamped into the joint ranges.
 #[derive(Resource, Debug, Clone, Default)]
 pub struct RobotConfiguration(pub Vec<f64>);
+
+/// The link drawn highlighted (the link of largest m_u during playback,
+/// §4.5.2) and its m_u; red when m_u > 1.
+#[derive(Resource, Debug, Clone, Default, PartialEq)]
+pub struct LinkHighlight(pub Option<(usize, f64)>);
+
+/// The robot's colour.
+const LINK_COLOUR: Color = Color::srgb(0.93, 0.55, 0.15);
 
 /// A mesh attached to robot link `link` (0 = base) at `offset` in the link frame.
 #[derive(Component, Debug, Clone)]
@@ -47,20 +59,17 @@ fn spawn_link_meshes(
     let Some(robot) = providers.robot() else {
         return;
     };
-    let material = materials.add(StandardMaterial {
-        base_color: Color::srgb(0.93, 0.55, 0.15),
-        perceptual_roughness: 0.6,
-        ..default()
-    });
     for geometry in robot.collision_geometry() {
         let Some((mesh, axis_fix)) = shape_mesh(&geometry.shape) else {
             warn!("link {}: shape cannot be drawn", geometry.link);
             continue;
         };
         let offset = frames::local_transform(&geometry.offset) * axis_fix;
+        // One material per shape, so a single link can be highlighted.
+        let material = materials.add(StandardMaterial { base_color: LINK_COLOUR, perceptual_roughness: 0.6, ..default() });
         commands.spawn((
             Mesh3d(meshes.add(mesh)),
-            MeshMaterial3d(material.clone()),
+            MeshMaterial3d(material),
             RobotLink {
                 link: geometry.link,
                 offset,
@@ -159,6 +168,26 @@ fn pose_links(
             },
         };
         *transform = frame * link.offset;
+    }
+}
+
+fn colour_links(
+    highlight: Res<LinkHighlight>,
+    links: Query<(&RobotLink, &MeshMaterial3d<StandardMaterial>)>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+) {
+    if !highlight.is_changed() {
+        return;
+    }
+    for (link, material) in &links {
+        let colour = match highlight.0 {
+            Some((l, mu)) if l == link.link && mu > 1.0 => Color::srgb(0.95, 0.1, 0.1),
+            Some((l, _)) if l == link.link => Color::srgb(1.0, 0.85, 0.2),
+            _ => LINK_COLOUR,
+        };
+        if let Some(mut m) = materials.get_mut(&material.0) {
+            m.base_color = colour;
+        }
     }
 }
 

@@ -14,15 +14,30 @@ pub struct ViewportPlugin;
 impl Plugin for ViewportPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<OrbitCamera>()
+            .init_resource::<ViewMode>()
             .add_systems(Startup, spawn_scene)
             .add_systems(
                 Update,
                 (
-                    orbit_camera.run_if(not(bevy_egui::input::egui_wants_any_pointer_input)),
+                    orbit_camera
+                        .run_if(not(bevy_egui::input::egui_wants_any_pointer_input))
+                        .run_if(resource_equals(ViewMode::Orbit)),
                     draw_grid_and_axes,
                 ),
             );
     }
+}
+
+/// How the viewport camera is placed: the orbit camera, or at the tracker
+/// camera's registration with its intrinsics over its image (AR, see
+/// [`crate::ar_view`]).
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ViewMode {
+    /// Mouse-driven orbit camera.
+    #[default]
+    Orbit,
+    /// The tracker's camera.
+    Ar,
 }
 
 /// Orbit-camera state: a focus point, yaw, pitch and distance.

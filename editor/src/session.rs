@@ -1,0 +1,260 @@
+//! The editing session inside the editor: opening a task or session file
+//! into the active providers, recording the probe events the mode accepts,
+//! save and autosave, and the background plan job (a mode snapshot planned
+//! by the pipeline's [`PlanContext`] on a worker thread).
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use bevy::prelude::*;
+use rpar_pipeline::plan::{PlanContext, reason_text};
+use rpar_pipeline::session::{Session, latest_autosave};
+use rpar_sdk::optimizer::KAPPA_TAU_LADDER;
+use rpar_sdk::{InteractionMode, ProviderKind, Registry};
+
+use crate::interaction::{AcceptedEvents, ModeFeedback};
+use crate::replan::{PlanJob, PlanJobBuilder, PlanOutcome};
+use crate::providers::Providers;
+
+/// Seconds between autosaves of a changed session.
+pub const AUTOSAVE_PERIOD_S: f64 = 20.0;
+
+/// Opens the session and keeps it.
+pub struct SessionPlugin {
+    /// The registry providers are created from.
+    pub registry: Arc<Registry>,
+    /// The task or session file to open (`None`: no session, default providers).
+    pub task: Option<PathBuf>,
+    /// Where autosaves go.
+    pub autosave_dir: PathBuf,
+}
+
+/// Why the requested file did not open, and the autosave the user may take instead.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadFailure {
+    /// The file.
+    pub path: PathBuf,
+    /// What is wrong (with line and column where known).
+    pub message: String,
+    /// The newest autosave of that file, if any.
+    pub autosave: Option<PathBuf>,
+}
+
+/// The session being edited.
+#[derive(Resource)]
+pub struct EditorSession {
+    /// The session (`None` when nothing is open).
+    pub session: Option<Session>,
+    /// Providers and settings of the background re-plan.
+    pub context: Option<PlanContext>,
+    /// Changed since the last save.
+    pub dirty: bool,
+    /// Autosave folder.
+    pub autosave_dir: PathBuf,
+    /// The last autosave written and when (seconds of app time).
+    pub last_autosave: Option<(PathBuf, f64)>,
+    /// The file that did not open, if that happened.
+    pub load_failure: Option<LoadFailure>,
+    /// The last save/load message for the status line.
+    pub status: Option<String>,
+    /// Also solve the κ_τ ladder on every re-plan (for the trajectory panel).
+    pub ladder: bool,
+    /// Run the simulation on every re-plan.
+    pub simulate: bool,
+    /// A save requested by a panel or a key (the path, or the session's own).
+    pub save_request: Option<Option<PathBuf>>,
+    /// A file to open in place of the current session (e.g. the autosave).
+    pub open_request: Option<PathBuf>,
+    registry: Arc<Registry>,
+}
+
+impl EditorSession {
+    /// Call after changing `session.task.plan` or `.simulation`: the plan
+    /// settings follow, the session is marked changed and re-planned.
+    pub fn settings_changed(&mut self, feedback: &mut ModeFeedback) {
+        if let (Some(s), Some(c)) = (&self.session, &mut self.context) {
+            c.task.plan = s.task.plan.clone();
+            c.task.sim = s.task.simulation.clone();
+        }
+        self.dirty = true;
+        feedback.path_generation += 1;
+    }
+
+    /// Opens `path` and installs its providers; on failure the present
+    /// session stays and [`load_failure`](Self::load_failure) says why.
+    pub fn open(&mut self, path: &Path, providers: &mut Providers) -> bool {
+        match Session::open(path, &self.registry) {
+            Ok((session, planner)) => {
+                let context = planner.plan_context();
+                let ids = &planner.ids;
+                for (kind, id) in [ProviderKind::Robot, ProviderKind::Mode, ProviderKind::Interpolator, ProviderKind::Optimizer].into_iter().zip(ids) {
+                    if let Ok(id) = rpar_sdk::ProviderId::parse(id) {
+                        providers.ids.insert(kind, id);
+                    }
+                }
+                providers.robot = Some(planner.robot.clone());
+                providers.interpolator = Some(planner.interpolator.clone());
+                providers.optimizer = Some(planner.optimizer.clone());
+                providers.mode = Some(std::sync::Mutex::new(planner.mode));
+                providers.error = None;
+                self.status = Some(format!("opened {}", path.display()));
+                self.session = Some(session);
+                self.context = Some(context);
+                self.dirty = false;
+                self.load_failure = None;
+                true
+            }
+            Err(e) => {
+                let autosave = latest_autosave(&self.autosave_dir, Some(path)).map(|(p, _)| p).filter(|p| p != path);
+                error!("could not open {}: {e}", path.display());
+                self.load_failure = Some(LoadFailure { path: path.to_owned(), message: e.to_string(), autosave });
+                false
+            }
+        }
+    }
+}
+
+impl Plugin for SessionPlugin {
+    fn build(&self, app: &mut App) {
+        let mut session = EditorSession {
+            session: None,
+            context: None,
+            dirty: false,
+            autosave_dir: self.autosave_dir.clone(),
+            last_autosave: None,
+            load_failure: None,
+            status: None,
+            ladder: true,
+            simulate: true,
+            save_request: None,
+            open_request: None,
+            registry: self.registry.clone(),
+        };
+        if let Some(path) = &self.task {
+            let world = app.world_mut();
+            let mut providers = world.get_resource_mut::<Providers>().expect("SessionPlugin needs ProvidersPlugin first");
+            session.open(path, &mut providers);
+        }
+        app.insert_resource(session)
+            .insert_resource(PlanJobBuilder(Arc::new(build_plan_job)))
+            .add_systems(Update, (record_events, save_and_open, autosave).chain());
+    }
+}
+
+fn record_events(mut accepted: ResMut<AcceptedEvents>, mut es: ResMut<EditorSession>) {
+    if accepted.0.is_empty() {
+        return;
+    }
+    let events = std::mem::take(&mut accepted.0);
+    if let Some(session) = &mut es.session {
+        for e in &events {
+            session.record(e);
+        }
+        es.dirty = true;
+    }
+}
+
+fn save_and_open(
+    keys: Option<Res<ButtonInput<KeyCode>>>,
+    mut es: ResMut<EditorSession>,
+    mut providers: ResMut<Providers>,
+    mut feedback: ResMut<ModeFeedback>,
+) {
+    if let Some(keys) = keys
+        && keys.any_pressed([KeyCode::ControlLeft, KeyCode::ControlRight])
+        && keys.just_pressed(KeyCode::KeyS)
+    {
+        es.save_request = Some(None);
+    }
+    if let Some(target) = es.save_request.take() {
+        let es = &mut *es;
+        match &mut es.session {
+            None => es.status = Some("nothing to save: no session is open".into()),
+            Some(session) => {
+                let path = target.or_else(|| session.path.clone());
+                match path {
+                    None => es.status = Some("choose a file name to save the session".into()),
+                    Some(p) => match session.save(&p) {
+                        Ok(()) => {
+                            es.dirty = false;
+                            es.status = Some(format!("saved {}", p.display()));
+                        }
+                        Err(e) => es.status = Some(format!("not saved: {e}")),
+                    },
+                }
+            }
+        }
+    }
+    if let Some(path) = es.open_request.take()
+        && es.open(&path, &mut providers)
+    {
+        feedback.path_generation += 1;
+    }
+}
+
+fn autosave(time: Res<Time>, mut es: ResMut<EditorSession>) {
+    let now = time.elapsed_secs_f64();
+    let due = es.last_autosave.as_ref().is_none_or(|(_, t)| now - t >= AUTOSAVE_PERIOD_S);
+    if !es.dirty || !due {
+        return;
+    }
+    let Some(session) = &es.session else {
+        return;
+    };
+    match session.autosave(&es.autosave_dir) {
+        Ok(p) => es.last_autosave = Some((p, now)),
+        Err(e) => {
+            warn!("autosave failed: {e}");
+            es.last_autosave = Some((PathBuf::new(), now));
+        }
+    }
+}
+
+/// The background job for the present state: a snapshot of the mode and
+/// the shared providers, planned on a worker.
+fn build_plan_job(world: &World) -> Option<PlanJob> {
+    let es = world.get_resource::<EditorSession>()?;
+    let context = es.context.clone()?;
+    let (ladder, simulate) = (es.ladder, es.simulate);
+    let providers = world.get_resource::<Providers>()?;
+    let mode = providers.mode.as_ref()?.lock().unwrap_or_else(|e| e.into_inner()).snapshot();
+    let Some(mode) = mode else {
+        warn_once!("the active mode cannot be planned in the background (InteractionMode::snapshot is None)");
+        return None;
+    };
+    mode.path_request()?;
+    Some(Box::new(move || run_plan_job(&context, &*mode, ladder, simulate)))
+}
+
+/// Plans `mode`'s path: fit, checks, IK, TOPP (the task's κ, and the κ_τ
+/// ladder when asked), simulation.
+pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: bool, simulate: bool) -> Result<PlanOutcome, String> {
+    let t0 = Instant::now();
+    let replan = context.replan(mode, simulate).map_err(|e| e.to_string())?;
+    let mut rungs = Vec::new();
+    let summary = match &replan.plan {
+        Some((jp, traj, sim)) => {
+            if ladder {
+                rungs = KAPPA_TAU_LADDER.iter().map(|&k| (k, context.optimize(jp, k).map_err(|e| e.to_string()))).collect();
+            }
+            let bound = traj
+                .lower_bound
+                .filter(|lb| *lb > 0.0)
+                .map(|lb| format!(", at most {:.2} % above time-optimal", 100.0 * (traj.duration / lb - 1.0)))
+                .unwrap_or_default();
+            let sim = match sim {
+                Some(r) if r.completed() => format!("; simulation completed, max m_u {:.2}", r.max_mu()),
+                Some(r) => format!("; simulation halted: {}", r.halt.as_ref().map(|h| h.to_string()).unwrap_or_default()),
+                None => String::new(),
+            };
+            format!("T = {:.4} s{bound}{sim}", traj.duration)
+        }
+        None => match replan.samples.issues.first() {
+            Some(i) => format!("path check failed ({} issues): {}", replan.samples.issues.len(), reason_text(&i.reason)),
+            None => "no joint path (IK failed)".to_owned(),
+        },
+    };
+    let duration = replan.plan.as_ref().map(|(_, t, _)| t.duration);
+    Ok(PlanOutcome { summary, duration, replan: Some(Arc::new(replan)), ladder: rungs, compute_ms: t0.elapsed().as_secs_f64() * 1e3 })
+}
