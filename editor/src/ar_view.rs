@@ -16,7 +16,7 @@ use nalgebra::Isometry3;
 use rpar_sdk::PinholeIntrinsics;
 
 use crate::frames;
-use crate::providers::Providers;
+use crate::interaction::TrackerFeed;
 use crate::viewport::{OrbitCamera, ViewMode, ViewportCamera};
 
 /// Distance of the background image plane from the camera (m).
@@ -153,21 +153,15 @@ fn configure_marker_gizmos(mut store: ResMut<GizmoConfigStore>) {
 
 fn poll_camera_view(
     mut commands: Commands,
-    providers: Res<Providers>,
+    feed: Res<TrackerFeed>,
     mut ar: ResMut<ArCamera>,
     mut images: ResMut<Assets<Image>>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
     camera: Query<Entity, With<ViewportCamera>>,
 ) {
-    let Some(tracker) = &providers.tracker else {
-        return;
-    };
-    let (view, registration) = {
-        let t = tracker.lock().unwrap_or_else(|e| e.into_inner());
-        (t.camera_view(), t.registration())
-    };
-    ar.t_c_b = registration.filter(|p| p.parent == rpar_sdk::Frame::Camera).map(|p| p.iso);
+    ar.t_c_b = feed.registration.as_ref().filter(|p| p.parent == rpar_sdk::Frame::Camera).map(|p| p.iso);
+    let view = feed.view.clone();
     let Some(view) = view else {
         return;
     };

@@ -35,6 +35,9 @@ pub enum Command {
     /// Track the marker-cube probe in stereo image pairs (JSON per pair).
     #[cfg(feature = "tracker-markercube")]
     Track(crate::cmd_track::TrackArgs),
+    /// Calibrate a stereo rig from ChArUco board image pairs (or write the printable board).
+    #[cfg(feature = "tracker-markercube")]
+    Calibrate(crate::cmd_track::CalibrateArgs),
     /// Write a trajectory as a controller program (acl, csv, json, urscript, krl, rapid).
     #[cfg(feature = "pipeline")]
     Export(crate::cmd_plan::ExportArgs),
@@ -65,6 +68,9 @@ pub struct EditArgs {
     /// instead of the synthetic stereo camera.
     #[arg(long)]
     pub virtual_probe: bool,
+    /// Hide every panel (a clean viewport).
+    #[arg(long)]
+    pub hide_panels: bool,
     /// Option of the tracker, `KEY=VALUE` (repeatable), e.g.
     /// `--tracker-option source=devices:0,1 --tracker-option calib=stereo.yaml`.
     #[arg(long = "tracker-option", value_name = "KEY=VALUE")]

@@ -48,3 +48,56 @@ pub fn run(args: &TrackArgs) -> Result<String, String> {
         _ => Err("give either --left and --right, or --left-dir and --right-dir".to_owned()),
     }
 }
+
+/// Options of `rpar calibrate`: a stereo calibration from ChArUco board
+/// image pairs (two folders, pairs in name order), written as the
+/// FileStorage YAML `rpar track` and the tracker read.
+#[derive(Args, Debug, Clone)]
+pub struct CalibrateArgs {
+    /// Folder of left images.
+    #[arg(long, required_unless_present = "board_png")]
+    pub left_dir: Option<PathBuf>,
+    /// Folder of right images.
+    #[arg(long, required_unless_present = "board_png")]
+    pub right_dir: Option<PathBuf>,
+    /// Board squares, `XxY` (e.g. `7x5`).
+    #[arg(long, default_value = "7x5")]
+    pub squares: String,
+    /// Chessboard square side (mm).
+    #[arg(long, default_value_t = 40.0)]
+    pub square_mm: f64,
+    /// Marker side (mm).
+    #[arg(long, default_value_t = 30.0)]
+    pub marker_mm: f64,
+    /// ArUco dictionary of the board.
+    #[arg(long, default_value = "DICT_4X4_50")]
+    pub dictionary: String,
+    /// Output calibration YAML.
+    #[arg(long, required_unless_present = "board_png")]
+    pub out: Option<PathBuf>,
+    /// Instead of calibrating, write the printable board as a PNG of this path.
+    #[arg(long, value_name = "PATH")]
+    pub board_png: Option<PathBuf>,
+    /// Width of the printable board (px).
+    #[arg(long, default_value_t = 2000)]
+    pub board_width_px: i32,
+    /// One JSON object instead of the text report.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `rpar calibrate`.
+pub fn calibrate(args: &CalibrateArgs) -> Result<String, String> {
+    use rpar_tracker_markercube::charuco::CharucoBoardSpec;
+    use rpar_tracker_markercube::cli::{calibrate_dirs, write_board_png};
+    let board = CharucoBoardSpec::from_cli(&args.squares, args.square_mm, args.marker_mm, &args.dictionary).map_err(|e| e.to_string())?;
+    if let Some(png) = &args.board_png {
+        write_board_png(&board, args.board_width_px, png).map_err(|e| e.to_string())?;
+        return Ok(format!("wrote the board ({}, {} mm squares, {} mm markers) to {}", args.squares, args.square_mm, args.marker_mm, png.display()));
+    }
+    let (Some(l), Some(r), Some(out)) = (&args.left_dir, &args.right_dir, &args.out) else {
+        return Err("give --left-dir, --right-dir and --out (or --board-png)".into());
+    };
+    let summary = calibrate_dirs(l, r, &board, out).map_err(|e| e.to_string())?;
+    Ok(if args.json { summary.to_json_line() } else { summary.to_string() })
+}

@@ -11,7 +11,7 @@ use bevy_egui::EguiPlugin;
 use rpar_sdk::{Registry, Selection};
 
 use crate::ar_view::ArViewPlugin;
-use crate::interaction::InteractionPlugin;
+use crate::interaction::{InteractionPlugin, TrackerPolling};
 use crate::overlay_view::OverlayViewPlugin;
 use crate::panels::PanelsPlugin;
 use crate::plan_view::PlanViewPlugin;
@@ -35,6 +35,8 @@ pub struct EditOptions {
     pub task: Option<PathBuf>,
     /// Autosave folder (default: [`rpar_pipeline::session::autosave_dir`]).
     pub autosave_dir: Option<PathBuf>,
+    /// Hide every panel (a clean viewport, e.g. for AR screenshots).
+    pub hide_panels: bool,
 }
 
 /// Runs the editor until the window closes. Returns the app's exit status.
@@ -49,6 +51,8 @@ pub fn run(registry: Arc<Registry>, selection: Selection, options: EditOptions) 
         ..default()
     }))
     .insert_resource(ClearColor(Color::srgb(0.11, 0.12, 0.14)))
+    // A camera tracker takes tens of ms per stereo pair: never on the frame.
+    .insert_resource(TrackerPolling::Background { hz: 30 })
     .add_plugins(EguiPlugin::default())
     .add_plugins(ProvidersPlugin {
         registry: registry.clone(),
@@ -59,7 +63,10 @@ pub fn run(registry: Arc<Registry>, selection: Selection, options: EditOptions) 
         task: options.task.clone(),
         autosave_dir: options.autosave_dir.clone().unwrap_or_else(rpar_pipeline::session::autosave_dir),
     })
-    .add_plugins((ViewportPlugin, ArViewPlugin, RobotViewPlugin, OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin, PanelsPlugin, PlanningPanelsPlugin));
+    .add_plugins((ViewportPlugin, ArViewPlugin, RobotViewPlugin, OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin));
+    if !options.hide_panels {
+        app.add_plugins((PanelsPlugin, PlanningPanelsPlugin));
+    }
     if let Some(path) = options.screenshot {
         app.insert_resource(ScreenshotRequest {
             path,

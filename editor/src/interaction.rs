@@ -7,7 +7,7 @@
 
 use bevy::prelude::*;
 use rpar_sdk::mode::{ModeContext, ModeResponse};
-use rpar_sdk::{ProbeAction, ProbeEvent, TrackedPose, TrackerStatus};
+use rpar_sdk::{ManualInput, ProbeAction, ProbeEvent, TrackedPose, TrackerStatus};
 
 use crate::overlay_view::ActiveOverlay;
 use crate::providers::Providers;
@@ -24,9 +24,10 @@ impl Plugin for InteractionPlugin {
             .init_resource::<ModeFeedback>()
             .init_resource::<PendingActions>()
             .init_resource::<AcceptedEvents>()
+            .init_resource::<TrackerFeed>()
             .init_state::<WorkflowStep>()
             .add_systems(Startup, publish_initial_overlay)
-            .add_systems(Update, (poll_tracker, keyboard_actions, drive_mode).chain());
+            .add_systems(Update, (manual_probe_input, poll_tracker, keyboard_actions, drive_mode).chain());
     }
 }
 
@@ -75,23 +76,206 @@ pub const KEY_BINDINGS: [(KeyCode, bool, ProbeAction, &str); 10] = [
     (KeyCode::PageUp, false, ProbeAction::PreviousStep, "PageUp: previous step"),
 ];
 
-fn poll_tracker(time: Res<Time>, providers: Res<Providers>, mut probe: ResMut<ProbeState>) {
+/// Keys that move a user-driven probe (x, y, z of B, negative then positive).
+pub const PROBE_MOVE_KEYS: [(KeyCode, KeyCode); 3] = [(KeyCode::KeyS, KeyCode::KeyW), (KeyCode::KeyA, KeyCode::KeyD), (KeyCode::KeyQ, KeyCode::KeyE)];
+
+/// Mouse and keys to a user-driven tracker ([`Tracker::manual_input`]):
+/// Shift + left drag moves the probe in the view plane, Shift + right drag
+/// turns it, Shift + wheel moves it in depth, W/S A/D Q/E along x, y, z of B.
+#[allow(clippy::too_many_arguments)]
+fn manual_probe_input(
+    time: Res<Time>,
+    providers: Res<Providers>,
+    keys: Option<Res<ButtonInput<KeyCode>>>,
+    buttons: Option<Res<ButtonInput<MouseButton>>>,
+    motion: Option<Res<bevy::input::mouse::AccumulatedMouseMotion>>,
+    scroll: Option<Res<bevy::input::mouse::AccumulatedMouseScroll>>,
+) {
+    let (Some(tracker), Some(keys)) = (&providers.tracker, keys) else {
+        return;
+    };
+    let shift = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
+    let ctrl = keys.any_pressed([KeyCode::ControlLeft, KeyCode::ControlRight]);
+    let axis = |(neg, pos): (KeyCode, KeyCode)| f64::from(i8::from(keys.pressed(pos)) - i8::from(keys.pressed(neg)));
+    let mut input = ManualInput { dt: time.delta_secs_f64(), ..ManualInput::default() };
+    if !ctrl {
+        input.keys_move = PROBE_MOVE_KEYS.map(axis);
+    }
+    if shift {
+        if let Some(m) = motion {
+            input.mouse_px = [f64::from(m.delta.x), f64::from(m.delta.y)];
+        }
+        if let Some(b) = buttons {
+            input.drag_translate = b.pressed(MouseButton::Left);
+            input.drag_rotate = b.pressed(MouseButton::Right);
+        }
+        if let Some(s) = scroll {
+            input.wheel = f64::from(s.delta.y);
+        }
+    }
+    let idle = input.keys_move == [0.0; 3] && input.wheel == 0.0 && !(input.mouse_px != [0.0; 2] && (input.drag_translate || input.drag_rotate));
+    if !idle {
+        tracker.lock().unwrap_or_else(|e| e.into_inner()).manual_input(&input);
+    }
+}
+
+/// How the tracker is polled: on the main thread every frame (headless
+/// tests, cheap trackers), or on a background thread at its own rate, the
+/// editor's default (a camera tracker takes tens of ms per stereo pair).
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TrackerPolling {
+    /// Poll in `Update`, every frame.
+    #[default]
+    EveryFrame,
+    /// Poll on a worker thread at up to `hz`.
+    Background {
+        /// Highest poll rate (Hz).
+        hz: u32,
+    },
+}
+
+/// What the tracker gave besides poses: its camera image and registration
+/// (for the AR view).
+#[derive(Resource, Debug, Clone, Default)]
+pub struct TrackerFeed {
+    /// The newest camera image.
+    pub view: Option<rpar_sdk::CameraView>,
+    /// `T_C_B`, once known.
+    pub registration: Option<rpar_sdk::Pose>,
+}
+
+/// One poll's results.
+struct Polled {
+    pose: Result<Option<TrackedPose>, rpar_sdk::TrackerError>,
+    status: TrackerStatus,
+    view: Option<rpar_sdk::CameraView>,
+    registration: Option<rpar_sdk::Pose>,
+}
+
+fn poll_once(tracker: &mut dyn rpar_sdk::Tracker, now: f64) -> Polled {
+    let pose = tracker.poll(now);
+    Polled { pose, status: tracker.status(), view: tracker.camera_view(), registration: tracker.registration() }
+}
+
+/// The background poller: the newest result waits in `latest` until the
+/// main thread takes it; the thread ends when this resource is dropped.
+#[derive(Resource)]
+struct TrackerWorker {
+    latest: std::sync::Arc<std::sync::Mutex<Option<Polled>>>,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl Drop for TrackerWorker {
+    fn drop(&mut self) {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+fn start_worker(providers: &Providers, hz: u32) -> Option<TrackerWorker> {
+    let tracker = providers.tracker.clone()?;
+    let latest = std::sync::Arc::new(std::sync::Mutex::new(None));
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let (slot, halt) = (latest.clone(), stop.clone());
+    let period = std::time::Duration::from_secs_f64(1.0 / f64::from(hz.max(1)));
+    let started = std::time::Instant::now();
+    let spawned = std::thread::Builder::new().name("rpar-tracker".into()).spawn(move || {
+        while !halt.load(std::sync::atomic::Ordering::Relaxed) {
+            let t0 = std::time::Instant::now();
+            let polled = {
+                let mut t = tracker.lock().unwrap_or_else(|e| e.into_inner());
+                // A panicking tracker stops polling; the editor keeps running.
+                match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| poll_once(&mut **t, started.elapsed().as_secs_f64()))) {
+                    Ok(p) => p,
+                    Err(_) => Polled {
+                        pose: Ok(None),
+                        status: TrackerStatus::Failed("the tracker panicked (see the log)".into()),
+                        view: None,
+                        registration: None,
+                    },
+                }
+            };
+            let failed = matches!(polled.status, TrackerStatus::Failed(_));
+            *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(polled);
+            if failed {
+                break;
+            }
+            if let Some(rest) = period.checked_sub(t0.elapsed()) {
+                std::thread::sleep(rest);
+            }
+        }
+    });
+    match spawned {
+        Ok(_) => Some(TrackerWorker { latest, stop }),
+        Err(e) => {
+            error!("could not start the tracker thread: {e}");
+            None
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn poll_tracker(
+    mut commands: Commands,
+    time: Res<Time>,
+    polling: Option<Res<TrackerPolling>>,
+    worker: Option<Res<TrackerWorker>>,
+    providers: Res<Providers>,
+    mut probe: ResMut<ProbeState>,
+    mut feed: ResMut<TrackerFeed>,
+    mut started: Local<bool>,
+) {
     let Some(tracker) = &providers.tracker else {
         return;
     };
-    let mut tracker = tracker.lock().unwrap_or_else(|e| e.into_inner());
-    match tracker.poll(time.elapsed_secs_f64()) {
-        Ok(Some(pose)) if pose.tip.is_finite() => probe.pose = Some(pose),
+    let polled = match polling.as_deref().copied().unwrap_or_default() {
+        TrackerPolling::EveryFrame => {
+            let mut t = tracker.lock().unwrap_or_else(|e| e.into_inner());
+            Some(poll_once(&mut **t, time.elapsed_secs_f64()))
+        }
+        TrackerPolling::Background { hz } => {
+            if !*started {
+                *started = true;
+                if let Some(w) = start_worker(&providers, hz) {
+                    commands.insert_resource(w);
+                }
+                return;
+            }
+            worker.and_then(|w| w.latest.lock().unwrap_or_else(|e| e.into_inner()).take())
+        }
+    };
+    // No new poll this frame (background): nothing changed.
+    let Some(polled) = polled else {
+        return;
+    };
+    match polled.pose {
+        Ok(Some(pose)) if pose.tip.is_finite() => {
+            // Only a new pose is a change (the mode sees motion, not polls).
+            let same = probe.pose.as_ref().is_some_and(|p| p.tip == pose.tip && p.stale == pose.stale);
+            if !same {
+                probe.pose = Some(pose);
+            }
+        }
         Ok(Some(_)) => warn!("tracker returned a non-finite pose; ignored"),
-        // Not seen this frame: keep the last pose but never as fresh.
+        // Not seen: keep the last pose but never as fresh.
         Ok(None) => {
-            if let Some(p) = &mut probe.pose {
+            if probe.pose.as_ref().is_some_and(|p| !p.stale)
+                && let Some(p) = &mut probe.pose
+            {
                 p.stale = true;
             }
         }
         Err(e) => warn!("tracker: {e}"),
     }
-    probe.status = Some(tracker.status());
+    let status = Some(polled.status);
+    if probe.status != status {
+        probe.status = status;
+    }
+    if polled.view.as_ref().map(|v| v.sequence) != feed.view.as_ref().map(|v| v.sequence) {
+        feed.view = polled.view;
+    }
+    if polled.registration != feed.registration {
+        feed.registration = polled.registration;
+    }
 }
 
 fn keyboard_actions(keys: Option<Res<ButtonInput<KeyCode>>>, mut pending: ResMut<PendingActions>) {

@@ -30,6 +30,8 @@ pub mod providers;
 pub mod replan;
 pub mod robot_view;
 pub mod session;
+#[cfg(test)]
+mod session_tests;
 pub mod viewport;
 
 pub use providers::{ProviderRegistry, Providers, ProvidersPlugin};

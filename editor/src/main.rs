@@ -42,6 +42,8 @@ fn main() -> ExitCode {
         Command::Export(args) => report("rpar export", rpar_editor::cmd_plan::run_export_command(&args, &assets)),
         #[cfg(feature = "tracker-markercube")]
         Command::Track(args) => report("rpar track", rpar_editor::cmd_track::run(&args)),
+        #[cfg(feature = "tracker-markercube")]
+        Command::Calibrate(args) => report("rpar calibrate", rpar_editor::cmd_track::calibrate(&args)),
         Command::Edit(args) => {
             let selection = match edit_selection(&args, &assets, &registry) {
                 Ok(s) => s,
@@ -56,6 +58,7 @@ fn main() -> ExitCode {
                 size: args.size,
                 task: edit_task(&args, &assets),
                 autosave_dir: None,
+                hide_panels: args.hide_panels,
             };
             match edit::run(Arc::new(registry), selection, options) {
                 bevy::app::AppExit::Success => ExitCode::SUCCESS,

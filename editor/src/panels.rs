@@ -38,6 +38,9 @@ fn help_overlay(mut contexts: EguiContexts, help: Res<HelpVisible>) -> Result {
     egui::Window::new("Keys").anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0]).show(ctx, |ui| {
         ui.label("F1: show/hide this help");
         ui.label("Left drag: orbit, right/middle drag: pan, wheel: zoom");
+        ui.label("V: AR camera view / orbit view");
+        ui.label("Virtual probe: W/S A/D Q/E move along x, y, z of B; Shift + left drag moves, Shift + right drag turns, Shift + wheel: depth");
+        ui.label("Ctrl+S: save the session");
         for (_, _, _, text) in KEY_BINDINGS {
             ui.label(text);
         }

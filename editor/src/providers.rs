@@ -27,8 +27,8 @@ pub struct Providers {
     pub interpolator: Option<Arc<dyn Interpolator>>,
     /// Active optimiser.
     pub optimizer: Option<Arc<dyn Optimizer>>,
-    /// Active tracker.
-    pub tracker: Option<Mutex<Box<dyn Tracker>>>,
+    /// Active tracker (shared with the background polling thread).
+    pub tracker: Option<Arc<Mutex<Box<dyn Tracker>>>>,
     /// Active interaction mode.
     pub mode: Option<Mutex<Box<dyn InteractionMode>>>,
     /// Why instantiation failed, if it did (shown in the plugin panel).
@@ -47,7 +47,7 @@ impl Providers {
             robot: active.robot.map(|a| a.provider),
             interpolator: active.interpolator.map(|a| a.provider),
             optimizer: active.optimizer.map(|a| a.provider),
-            tracker: active.tracker.map(|a| Mutex::new(a.provider)),
+            tracker: active.tracker.map(|a| Arc::new(Mutex::new(a.provider))),
             mode: active.mode.map(|a| Mutex::new(a.provider)),
             error: None,
         }

@@ -21,7 +21,8 @@ impl Plugin for ViewportPlugin {
                 (
                     orbit_camera
                         .run_if(not(bevy_egui::input::egui_wants_any_pointer_input))
-                        .run_if(resource_equals(ViewMode::Orbit)),
+                        .run_if(resource_equals(ViewMode::Orbit))
+                        .run_if(not(shift_held)),
                     draw_grid_and_axes,
                 ),
             );
@@ -112,6 +113,11 @@ fn orbit_camera(
     for mut t in &mut camera {
         *t = orbit.transform();
     }
+}
+
+/// Shift + mouse drives the virtual probe, not the camera.
+fn shift_held(keys: Option<Res<ButtonInput<KeyCode>>>) -> bool {
+    keys.is_some_and(|k| k.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]))
 }
 
 fn draw_grid_and_axes(mut gizmos: Gizmos) {

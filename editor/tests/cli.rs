@@ -63,8 +63,9 @@ fn edit_renders_the_viewport() {
     let png = dir.join("edit-viewport.png");
     let _ = std::fs::remove_file(&png);
     let out = rpar()
-        .args(["edit", "--size", "640x400", "--screenshot-frame", "20", "--screenshot"])
+        .args(["edit", "--virtual-probe", "--size", "640x400", "--screenshot-frame", "20", "--screenshot"])
         .arg(&png)
+        .env("RPAR_AUTOSAVE_DIR", dir.join("autosave"))
         .output()
         .expect("run rpar");
     assert!(
@@ -91,6 +92,62 @@ fn edit_renders_the_viewport() {
     // …and the red x-axis arrow.
     let red = pixels.iter().filter(|p| p[0] > 150 && p[1] < 90 && p[2] < 90).count();
     assert!(red > 30, "no red axis visible ({red} red pixels)");
+}
+
+fn read_png(path: &std::path::Path) -> (u32, u32, Vec<[u8; 3]>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).expect("png written")));
+    let mut reader = decoder.read_info().expect("png header");
+    let mut buf = vec![0; reader.output_buffer_size().expect("size")];
+    let info = reader.next_frame(&mut buf).expect("png data");
+    let channels = info.color_type.samples();
+    let pixels = buf[..info.buffer_size()].chunks(channels).map(|p| [p[0], p[1], p[2]]).collect();
+    (info.width, info.height, pixels)
+}
+
+/// The default run in AR: the synthetic stereo camera's left image is the
+/// background and the base marker drawn at the robot's base origin lands
+/// within 2 px of K·T_C_B·0 of the demo registration (issue 10).
+#[cfg(feature = "tracker-markercube")]
+#[test]
+fn ar_view_overlays_the_base_within_two_pixels() {
+    if std::env::var_os("DISPLAY").is_none() {
+        assert!(std::env::var_os("RPAR_REQUIRE_DISPLAY").is_none(), "RPAR_REQUIRE_DISPLAY is set but there is no DISPLAY");
+        eprintln!("skipped: no DISPLAY (run under xvfb-run to render)");
+        return;
+    }
+    let assets = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/tracking"));
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let png = dir.join("edit-ar.png");
+    let _ = std::fs::remove_file(&png);
+    let out = rpar()
+        .args(["edit", "--hide-panels", "--size", "1024x768", "--screenshot-frame", "40", "--screenshot"])
+        .arg(&png)
+        .env("RPAR_AUTOSAVE_DIR", dir.join("autosave"))
+        .output()
+        .expect("run rpar");
+    assert!(out.status.success(), "rpar edit failed: {}", String::from_utf8_lossy(&out.stderr));
+    let (w, h, pixels) = read_png(&png);
+    assert_eq!((w, h), (1024, 768));
+    // Expected: the base origin through the demo registration and the rig's left K.
+    let reg = rpar_tracker_markercube::registration::Registration::load(&assets.join("registration-demo.json")).expect("registration");
+    let k = rpar_tracker_markercube::StereoRig::bumblebee2_like().left.matrix();
+    let p = reg.t_c_b.iso * nalgebra::Point3::origin();
+    let (u, v) = (k[(0, 0)] * p.x / p.z + k[(0, 2)], k[(1, 1)] * p.y / p.z + k[(1, 2)]);
+    // The marker colour (sRGB 255, 0, 128) appears nowhere else.
+    let marker: Vec<(f64, f64)> = pixels
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p[0] > 200 && p[1] < 70 && (80..=180).contains(&p[2]))
+        .map(|(i, _)| ((i % w as usize) as f64, (i / w as usize) as f64))
+        .collect();
+    assert!(marker.len() > 20, "base marker not visible ({} pixels)", marker.len());
+    let n = marker.len() as f64;
+    let (cu, cv) = marker.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0 / n, a.1 + p.1 / n));
+    let err = ((cu - u).powi(2) + (cv - v).powi(2)).sqrt();
+    assert!(err <= 2.0, "base marker at ({cu:.2}, {cv:.2}), projected base at ({u:.2}, {v:.2}): {err:.2} px");
+    // The camera image is the background: not the plain clear colour.
+    let background = pixels.iter().filter(|p| p[0] == 28 && p[1] == 31 && p[2] == 36).count();
+    assert!(background < pixels.len() / 10, "the camera image is not shown ({background} clear-colour pixels)");
 }
 
 #[cfg(feature = "robot-serial")]
@@ -321,5 +378,75 @@ mod track {
             .expect("run rpar");
         assert_eq!(run.status.code(), Some(1));
         assert!(String::from_utf8_lossy(&run.stderr).contains("/nonexistent/l.png"));
+    }
+}
+
+#[cfg(feature = "tracker-markercube")]
+mod calibrate {
+    use super::rpar;
+    use nalgebra::{Point3, UnitQuaternion, Vector3};
+    use rpar_tracker_markercube::StereoRig;
+    use rpar_tracker_markercube::charuco::{BoardRenderOptions, CharucoBoardSpec, CharucoRenderer};
+    use rpar_tracker_markercube::sources::write_image;
+
+    /// Renders ChArUco pairs of a known rig, calibrates them with
+    /// `rpar calibrate`, and compares the written YAML with the truth.
+    #[test]
+    fn calibrate_recovers_a_rendered_rig_and_writes_the_yaml() {
+        let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("calibrate-cli");
+        let _ = std::fs::remove_dir_all(&dir);
+        let (ld, rd) = (dir.join("left"), dir.join("right"));
+        std::fs::create_dir_all(&ld).unwrap();
+        std::fs::create_dir_all(&rd).unwrap();
+        let truth = StereoRig::bumblebee2_like();
+        let board = CharucoBoardSpec::from_cli("7x5", 40.0, 30.0, "DICT_4X4_50").unwrap();
+        let renderer = CharucoRenderer::new(truth.clone(), &board, 64).unwrap();
+        let deg = f64::to_radians;
+        let views: [(f64, f64, f64, f64, f64, f64); 12] = [
+            (0.0, 0.0, 0.55, 0.0, 0.0, 0.0),
+            (-0.30, -0.22, 0.62, 25.0, -30.0, 5.0),
+            (0.30, -0.22, 0.62, 25.0, 30.0, -8.0),
+            (-0.30, 0.22, 0.62, -25.0, -30.0, 10.0),
+            (0.30, 0.22, 0.62, -25.0, 30.0, -5.0),
+            (0.0, -0.25, 0.70, 40.0, 0.0, 0.0),
+            (0.0, 0.25, 0.70, -40.0, 0.0, 15.0),
+            (-0.33, 0.0, 0.70, 0.0, -40.0, 0.0),
+            (0.33, 0.0, 0.70, 0.0, 40.0, -12.0),
+            (0.0, 0.0, 0.80, 15.0, 15.0, 30.0),
+            (-0.38, -0.28, 0.78, 10.0, 25.0, 0.0),
+            (0.38, 0.28, 0.78, -10.0, -25.0, 0.0),
+        ];
+        for (i, &(x, y, z, a, b, c)) in views.iter().enumerate() {
+            let centre = Point3::from(Vector3::new(0.06 + x * z, y * z, z));
+            let pose = renderer.facing_pose(centre, UnitQuaternion::from_euler_angles(deg(a), deg(b), deg(c)));
+            let [l, r] = renderer.render(&pose, &BoardRenderOptions::default(), 7 + i as u64).unwrap();
+            write_image(&ld.join(format!("{i:02}.png")), &l).unwrap();
+            write_image(&rd.join(format!("{i:02}.png")), &r).unwrap();
+        }
+        let out = dir.join("stereo.yaml");
+        let run = rpar().arg("calibrate").arg("--left-dir").arg(&ld).arg("--right-dir").arg(&rd).arg("--out").arg(&out).arg("--json").output().unwrap();
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON");
+        assert_eq!(v["pairs_used"], 12, "{v}");
+        assert!(v["rms_px"].as_f64().unwrap() < 0.5, "{v}");
+        let rig = StereoRig::load(&out).unwrap();
+        let (k, k0) = (rig.left.matrix(), truth.left.matrix());
+        assert!((k - k0).abs().max() < 1.5, "K1 within 1.5 px: {k} vs {k0}");
+        assert!((rig.t - truth.t).norm() < 2e-3, "baseline within 2 mm: {:?} vs {:?}", rig.t, truth.t);
+
+        // Empty folders: an error that names the problem, no file.
+        let empty = dir.join("empty");
+        std::fs::create_dir_all(&empty).unwrap();
+        let out2 = dir.join("never.yaml");
+        let run = rpar().arg("calibrate").arg("--left-dir").arg(&empty).arg("--right-dir").arg(&empty).arg("--out").arg(&out2).output().unwrap();
+        assert_eq!(run.status.code(), Some(1));
+        assert!(!String::from_utf8_lossy(&run.stderr).is_empty());
+        assert!(!out2.exists());
+
+        // The printable board.
+        let png = dir.join("board.png");
+        let run = rpar().args(["calibrate", "--board-png"]).arg(&png).output().unwrap();
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        assert!(std::fs::metadata(&png).unwrap().len() > 1000);
     }
 }

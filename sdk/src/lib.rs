@@ -56,7 +56,7 @@ pub use registry::{
     Selection,
 };
 pub use robot::{DynamicsTerms, Friction, LinkGeometry, LinkPoses, PathDynamics, RobotModel};
-pub use tracker::{CameraView, PinholeIntrinsics, TrackedPose, Tracker, TrackerStatus};
+pub use tracker::{CameraView, ManualInput, PinholeIntrinsics, TrackedPose, Tracker, TrackerStatus};
 pub use trajectory::Trajectory;
 
 /// Version of this SDK, reported by `rpar plugins` and checked by the plugin ABI.

@@ -290,4 +290,14 @@ pub trait RobotModel: Send + Sync {
         }
         Ok(out)
     }
+
+    /// [`Self::path_dynamics`] written into a caller-owned `out` (its vectors
+    /// are resized to `dof()` when they have another length), so that an
+    /// optimiser evaluating many samples can reuse one buffer. Must give the
+    /// same values as `path_dynamics`. Default: calls `path_dynamics`; models
+    /// with an allocation-free evaluation override it.
+    fn fill_path_dynamics(&self, q: &[f64], dq: &[f64], ddq: &[f64], out: &mut PathDynamics) -> Result<(), RobotError> {
+        *out = self.path_dynamics(q, dq, ddq)?;
+        Ok(())
+    }
 }

@@ -84,6 +84,34 @@ pub trait Tracker: Send {
     fn camera_view(&self) -> Option<CameraView> {
         None
     }
+
+    /// Input from the host's mouse and keyboard, for trackers driven by the
+    /// user (a virtual probe). Returns whether the tracker used it.
+    fn manual_input(&mut self, _input: &ManualInput) -> bool {
+        false
+    }
+}
+
+/// One frame of the host's pointer and key input, as plain data (no
+/// windowing types), for [`Tracker::manual_input`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ManualInput {
+    /// Mouse motion (px) `[dx right, dy down]`.
+    pub mouse_px: [f64; 2],
+    /// Wheel steps (positive: away from the viewer).
+    pub wheel: f64,
+    /// Mouse motion moves the probe in the view plane.
+    pub drag_translate: bool,
+    /// Mouse motion turns the probe.
+    pub drag_rotate: bool,
+    /// Held keys as axes in [−1, 1]: `[x, y, z]` translation in B.
+    pub keys_move: [f64; 3],
+    /// Held keys as axes in [−1, 1]: `[roll, pitch, yaw]` rotation.
+    pub keys_turn: [f64; 3],
+    /// Frame time (s).
+    pub dt: f64,
+    /// Put the probe back to its start pose.
+    pub reset: bool,
 }
 
 /// A camera image for the AR background (§3.3.4): pixels undistorted to the

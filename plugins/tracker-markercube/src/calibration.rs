@@ -1,24 +1,24 @@
 //! Calibrations: of the cube itself (§3.2.1: a dominant marker defines T, the
 //! transforms of the others are estimated from frames showing two or more
 //! markers and refined jointly with the frame poses over the reprojection
-//! error in both views), pivot calibration of the probe tip, and ChArUco
-//! stereo calibration of the rig producing the FileStorage YAML.
+//! error in both views) and pivot calibration of the probe tip. The ChArUco
+//! stereo calibration of the rig lives in [`crate::charuco`] (re-exported here).
 
 use std::collections::BTreeMap;
 
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Point3, UnitQuaternion, Vector3, Vector6};
-use opencv::aruco;
-use opencv::calib3d;
-use opencv::core::{self, Mat, Point2f, Point3f, Ptr, Size, TermCriteria, Vector};
-use opencv::prelude::*;
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Point3, UnitQuaternion, Vector2, Vector3, Vector6};
 
-use crate::camera::{CameraModel, Distortion};
-use crate::cube::{CubeModel, DictionaryName, MarkerModel, local_square};
+pub use crate::charuco::{CharucoBoardSpec, StereoCalibration, calibrate_stereo_charuco};
+use crate::cube::{CubeModel, MarkerModel, local_square};
 use crate::detect::Detection;
 use crate::error::{MarkerCubeError, Result};
 use crate::fit::{Observation, ippe, refine_pose, robust_kabsch, se3_exp_left};
-use crate::stereo_rig::{Side, StereoRig, mat_values};
+use crate::stereo_rig::{Side, StereoRig};
 use crate::triangulate::triangulate;
+
+/// One corner seen in a frame: (frame, marker index, camera, corner in the
+/// marker frame, undistorted normalised image point).
+type CornerObs = (usize, usize, Side, Point3<f64>, Vector2<f64>);
 
 /// Result of [`calibrate_cube`].
 #[derive(Clone, Debug)]
@@ -39,8 +39,8 @@ pub fn marker_pose(rig: &StereoRig, side_m: f64, left: Option<&Detection>, right
     let mut obs = Vec::new();
     for (side, d) in [(Side::Left, left), (Side::Right, right)] {
         if let Some(d) = d {
-            for k in 0..4 {
-                obs.push(Observation { side, marker: d.id, model: local[k], normalized: d.normalized[k] });
+            for (model, normalized) in local.iter().zip(&d.normalized) {
+                obs.push(Observation { side, marker: d.id, model: *model, normalized: *normalized });
             }
         }
     }
@@ -167,8 +167,8 @@ pub fn calibrate_cube(rig: &StereoRig, initial: &CubeModel, frames: &[[Vec<Detec
                     continue;
                 }
                 let local = local_square(initial.markers[mi].side);
-                for k in 0..4 {
-                    obs.push((fi, mi, side, local[k], d.normalized[k]));
+                for (p, z) in local.iter().zip(&d.normalized) {
+                    obs.push((fi, mi, side, *p, *z));
                 }
             }
         }
@@ -180,7 +180,7 @@ pub fn calibrate_cube(rig: &StereoRig, initial: &CubeModel, frames: &[[Vec<Detec
     let nf = data.len();
     let mblock: Vec<Option<usize>> = (0..nm).map(|i| if i == dom { None } else { Some(nf + i - usize::from(i > dom)) }).collect();
     let n = 6 * (nf + nm - 1);
-    let residual = |obs: &[(usize, usize, Side, Point3<f64>, nalgebra::Vector2<f64>)], t_f: &[Isometry3<f64>], t_m: &[Isometry3<f64>]| -> f64 {
+    let residual = |obs: &[CornerObs], t_f: &[Isometry3<f64>], t_m: &[Isometry3<f64>]| -> f64 {
         obs.iter()
             .map(|&(fi, mi, side, p, z)| {
                 let x = rig.to_camera(side, &(t_f[fi] * t_m[mi]).transform_point(&p));
@@ -333,144 +333,4 @@ pub fn pivot_calibration(poses: &[Isometry3<f64>]) -> Result<Pivot> {
         pivot_c: Point3::new(x[3], x[4], x[5]),
         rms_m: (res.norm_squared() / poses.len() as f64).sqrt(),
     })
-}
-
-/// A ChArUco board.
-#[derive(Clone, Debug, PartialEq)]
-pub struct CharucoBoardSpec {
-    /// Squares along x.
-    pub squares_x: i32,
-    /// Squares along y.
-    pub squares_y: i32,
-    /// Chessboard square side (m).
-    pub square_m: f64,
-    /// Marker side (m).
-    pub marker_m: f64,
-    /// The dictionary.
-    pub dictionary: DictionaryName,
-}
-
-impl CharucoBoardSpec {
-    /// OpenCV's board object.
-    pub fn opencv(&self) -> Result<Ptr<aruco::CharucoBoard>> {
-        aruco::CharucoBoard::create(self.squares_x, self.squares_y, self.square_m as f32, self.marker_m as f32, &self.dictionary.opencv()?)
-            .map_err(MarkerCubeError::cv("aruco::CharucoBoard::create"))
-    }
-
-    /// The board drawn as a grey image of `width_px` columns (no margin), for printing and rendering.
-    pub fn image(&self, width_px: i32) -> Result<Mat> {
-        let mut board = self.opencv()?;
-        let h = (f64::from(width_px) * f64::from(self.squares_y) / f64::from(self.squares_x)).round() as i32;
-        let mut img = Mat::default();
-        board.draw(Size::new(width_px, h), &mut img, 0, 1).map_err(MarkerCubeError::cv("CharucoBoard::draw"))?;
-        Ok(img)
-    }
-}
-
-/// Result of [`calibrate_stereo_charuco`].
-#[derive(Clone, Debug)]
-pub struct StereoCalibration {
-    /// The rig (write it with [`StereoRig::save`]).
-    pub rig: StereoRig,
-    /// RMS reprojection error (px) of `stereoCalibrate`.
-    pub rms_px: f64,
-    /// Pairs with enough common corners.
-    pub pairs_used: usize,
-}
-
-type CharucoView = (Vec<i32>, Vec<Point2f>);
-
-fn charuco_corners(img: &Mat, board: &Ptr<aruco::CharucoBoard>, dict: &Ptr<aruco::Dictionary>) -> Result<CharucoView> {
-    let mut corners: Vector<Vector<Point2f>> = Vector::new();
-    let mut ids: Vector<i32> = Vector::new();
-    let mut rejected: Vector<Vector<Point2f>> = Vector::new();
-    let params = aruco::DetectorParameters::create().map_err(MarkerCubeError::cv("aruco::DetectorParameters::create"))?;
-    aruco::detect_markers(img, dict, &mut corners, &mut ids, &params, &mut rejected).map_err(MarkerCubeError::cv("aruco::detectMarkers"))?;
-    if ids.is_empty() {
-        return Ok((Vec::new(), Vec::new()));
-    }
-    let mut cc: Vector<Point2f> = Vector::new();
-    let mut ci: Vector<i32> = Vector::new();
-    aruco::interpolate_corners_charuco(&corners, &ids, img, board, &mut cc, &mut ci, &core::no_array(), &core::no_array(), 2)
-        .map_err(MarkerCubeError::cv("aruco::interpolateCornersCharuco"))?;
-    // Sub-pixel refinement of the chessboard corners.
-    if !cc.is_empty() {
-        let crit = TermCriteria::new(core::TermCriteria_COUNT + core::TermCriteria_EPS, 50, 1e-4).map_err(MarkerCubeError::cv("TermCriteria"))?;
-        opencv::imgproc::corner_sub_pix(img, &mut cc, Size::new(4, 4), Size::new(-1, -1), crit).map_err(MarkerCubeError::cv("cornerSubPix"))?;
-    }
-    Ok((ci.to_vec(), cc.to_vec()))
-}
-
-/// Calibrates a stereo rig from ChArUco board image pairs (8-bit grey, same
-/// size): each camera with `calibrateCamera` (5 distortion coefficients), then
-/// the pair with `stereoCalibrate` on the corners both views share.
-pub fn calibrate_stereo_charuco(pairs: &[(Mat, Mat)], board: &CharucoBoardSpec) -> Result<StereoCalibration> {
-    let invalid = |reason: String| MarkerCubeError::Invalid { what: "ChArUco stereo calibration", reason };
-    let (first, _) = pairs.first().ok_or_else(|| invalid("no image pairs".into()))?;
-    let size = first.size().map_err(MarkerCubeError::cv("Mat::size"))?;
-    let b = board.opencv()?;
-    let dict = board.dictionary.opencv()?;
-    let all = b.chessboard_corners();
-    let mut obj: [Vector<Vector<Point3f>>; 3] = [Vector::new(), Vector::new(), Vector::new()];
-    let mut img: [Vector<Vector<Point2f>>; 4] = [Vector::new(), Vector::new(), Vector::new(), Vector::new()];
-    let mut used = 0;
-    for (l, r) in pairs {
-        for m in [l, r] {
-            let s = m.size().map_err(MarkerCubeError::cv("Mat::size"))?;
-            if s != size {
-                return Err(invalid(format!("image sizes differ ({}×{} vs {}×{})", s.width, s.height, size.width, size.height)));
-            }
-        }
-        let (li, lc) = charuco_corners(l, &b, &dict)?;
-        let (ri, rc) = charuco_corners(r, &b, &dict)?;
-        let to_obj = |ids: &[i32]| -> Vector<Point3f> { ids.iter().filter_map(|&i| all.get(i as usize).ok()).collect() };
-        if li.len() >= 6 {
-            obj[0].push(to_obj(&li));
-            img[0].push(lc.iter().copied().collect());
-        }
-        if ri.len() >= 6 {
-            obj[1].push(to_obj(&ri));
-            img[1].push(rc.iter().copied().collect());
-        }
-        let common: Vec<(i32, Point2f, Point2f)> =
-            li.iter().zip(&lc).filter_map(|(i, p)| ri.iter().position(|j| j == i).map(|k| (*i, *p, rc[k]))).collect();
-        if common.len() >= 6 {
-            obj[2].push(to_obj(&common.iter().map(|c| c.0).collect::<Vec<_>>()));
-            img[2].push(common.iter().map(|c| c.1).collect());
-            img[3].push(common.iter().map(|c| c.2).collect());
-            used += 1;
-        }
-    }
-    if obj[0].len() < 3 || obj[1].len() < 3 || used < 3 {
-        return Err(invalid(format!("too few usable views (left {}, right {}, stereo {used}; need ≥ 3 each)", obj[0].len(), obj[1].len())));
-    }
-    let crit = TermCriteria::new(core::TermCriteria_COUNT + core::TermCriteria_EPS, 100, 1e-9).map_err(MarkerCubeError::cv("TermCriteria"))?;
-    let mut k = [Mat::default(), Mat::default()];
-    let mut d = [Mat::default(), Mat::default()];
-    for c in 0..2 {
-        let mut rv: Vector<Mat> = Vector::new();
-        let mut tv: Vector<Mat> = Vector::new();
-        calib3d::calibrate_camera(&obj[c], &img[c], size, &mut k[c], &mut d[c], &mut rv, &mut tv, 0, crit)
-            .map_err(MarkerCubeError::cv("calib3d::calibrateCamera"))?;
-    }
-    let (mut r, mut t, mut e, mut f) = (Mat::default(), Mat::default(), Mat::default(), Mat::default());
-    let [k1, k2] = &mut k;
-    let [d1, d2] = &mut d;
-    let rms = calib3d::stereo_calibrate(&obj[2], &img[2], &img[3], k1, d1, k2, d2, size, &mut r, &mut t, &mut e, &mut f, calib3d::CALIB_FIX_INTRINSIC, crit)
-        .map_err(MarkerCubeError::cv("calib3d::stereoCalibrate"))?;
-    let m3 = |m: &Mat| -> Result<Matrix3<f64>> { Ok(Matrix3::from_row_slice(&mat_values(m)?.2)) };
-    let dist = |m: &Mat| -> Result<Distortion> {
-        let v = mat_values(m)?.2;
-        Distortion::from_slice(&v[..v.len().min(5)]).ok_or_else(|| invalid(format!("{} distortion coefficients", v.len())))
-    };
-    let tv = mat_values(&t)?.2;
-    let rig = StereoRig {
-        image_width: size.width.max(0) as u32,
-        image_height: size.height.max(0) as u32,
-        left: CameraModel::from_matrix(&m3(k1)?, dist(d1)?),
-        right: CameraModel::from_matrix(&m3(k2)?, dist(d2)?),
-        r: m3(&r)?,
-        t: Vector3::new(tv[0], tv[1], tv[2]),
-    };
-    Ok(StereoCalibration { rig, rms_px: rms, pairs_used: used })
 }

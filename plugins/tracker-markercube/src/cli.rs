@@ -1,4 +1,7 @@
-//! Library entry of `rpar track`: one JSON object per stereo pair.
+//! Library entries of `rpar track` (one JSON object per stereo pair) and
+//! `rpar calibrate` ([`calibrate_dirs`], [`write_board_png`]).
+//!
+//! ## `rpar track`
 //!
 //! `{"found": bool, "position": [x,y,z], "quaternion": [w,x,y,z], "tip": [x,y,z],
 //! "markers": [ids], "reprojection_px": f, "solve_us": n}` — the cube frame T
@@ -6,15 +9,18 @@
 //! When `found` is false, `position`, `quaternion`, `tip` and
 //! `reprojection_px` are `null` and `markers` is empty.
 
+use std::fmt;
 use std::io::Write;
 use std::path::Path;
 
+use opencv::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::charuco::{CharucoBoardSpec, CharucoDetector, calibrate_stereo_views};
 use crate::cube::CubeModel;
 use crate::error::{MarkerCubeError, Result};
 use crate::pose::{CubeEstimate, CubePoseEstimator};
-use crate::sources::{ImagePairFolders, StereoSource, read_grey};
+use crate::sources::{ImagePairFolders, StereoSource, read_grey, write_image};
 use crate::stereo_rig::StereoRig;
 
 /// The JSON record of one stereo pair.
@@ -109,4 +115,148 @@ pub fn track_dirs(calib: &Path, cube: &Path, left_dir: &Path, right_dir: &Path, 
         n += 1;
     }
     Ok(n)
+}
+
+/// The outcome of [`calibrate_dirs`] (`rpar calibrate`), printed as text or
+/// one JSON object.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationSummary {
+    /// RMS reprojection error (px) of the stereo step over both views; below
+    /// 0.5 px is a good calibration, above 1 px a bad one.
+    pub rms_px: f64,
+    /// RMS reprojection error (px) of the left camera's intrinsics.
+    pub left_rms_px: f64,
+    /// RMS reprojection error (px) of the right camera's intrinsics.
+    pub right_rms_px: f64,
+    /// Pairs in which both images showed enough common corners.
+    pub pairs_used: usize,
+    /// Pairs read.
+    pub pairs_total: usize,
+    /// File names (left | right) of the pairs not used by the stereo step.
+    pub unused_pairs: Vec<String>,
+    /// Image width (px).
+    pub image_width: u32,
+    /// Image height (px).
+    pub image_height: u32,
+    /// Baseline |T| (mm).
+    pub baseline_mm: f64,
+    /// The written calibration file.
+    pub out: String,
+    /// Hints about a doubtful result (high RMS, few pairs, swapped folders).
+    pub warnings: Vec<String>,
+}
+
+impl CalibrationSummary {
+    /// One line of JSON.
+    pub fn to_json_line(&self) -> String {
+        serde_json::to_string(self).unwrap_or_else(|_| "{}".into())
+    }
+}
+
+impl fmt::Display for CalibrationSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let verdict = if self.rms_px < 0.5 {
+            "good"
+        } else if self.rms_px < 1.0 {
+            "usable; recapture for better accuracy"
+        } else {
+            "poor: check the board dimensions, focus and motion blur, and recapture"
+        };
+        writeln!(f, "wrote {}", self.out)?;
+        writeln!(f, "pairs used: {} of {}", self.pairs_used, self.pairs_total)?;
+        writeln!(f, "image size: {}x{} px, baseline {:.1} mm", self.image_width, self.image_height, self.baseline_mm)?;
+        writeln!(f, "rms: stereo {:.3} px ({verdict}), left {:.3} px, right {:.3} px", self.rms_px, self.left_rms_px, self.right_rms_px)?;
+        for p in &self.unused_pairs {
+            writeln!(f, "not used (too few common corners): {p}")?;
+        }
+        for w in &self.warnings {
+            writeln!(f, "warning: {w}")?;
+        }
+        Ok(())
+    }
+}
+
+/// `rpar calibrate --left-dir L --right-dir R --squares 7x5 --square-mm 30
+/// --marker-mm 22 --dictionary DICT_4X4_50 --out stereo.yaml`: reads the
+/// image pairs of two folders (matched in sorted file-name order, as
+/// [`ImagePairFolders`]), finds the board's corners, calibrates both cameras
+/// and the pair ([`calibrate_stereo_views`]) and writes `out_yaml` with
+/// [`StereoRig::save`] (keys `image_width`, `image_height`, `K1`, `D1`, `K2`,
+/// `D2`, `R`, `T`; metres). Every image must have the size of the first.
+pub fn calibrate_dirs(left_dir: &Path, right_dir: &Path, board: &CharucoBoardSpec, out_yaml: &Path) -> Result<CalibrationSummary> {
+    board.validate()?;
+    let folders = ImagePairFolders::open(left_dir, right_dir)?;
+    let pairs = folders.pairs();
+    if pairs.is_empty() {
+        return Err(MarkerCubeError::Source {
+            source_name: format!("{} + {}", left_dir.display(), right_dir.display()),
+            reason: "no images (png, jpg, bmp, pgm, ppm, tif) in the folders".into(),
+        });
+    }
+    let detector = CharucoDetector::new(board)?;
+    let mut size: Option<(i32, i32)> = None;
+    let mut views = Vec::with_capacity(pairs.len());
+    for (l, r) in pairs {
+        let mut pair = Vec::with_capacity(2);
+        for path in [l, r] {
+            let img = read_grey(path)?;
+            let s = (img.cols(), img.rows());
+            match size {
+                None => size = Some(s),
+                Some(first) if first != s => {
+                    return Err(MarkerCubeError::Image {
+                        path: path.clone(),
+                        reason: format!("image is {}x{} px but the first one is {}x{} px", s.0, s.1, first.0, first.1),
+                    });
+                }
+                Some(_) => {}
+            }
+            pair.push(detector.detect(&img)?);
+        }
+        let right = pair.pop().unwrap_or_default();
+        let left = pair.pop().unwrap_or_default();
+        views.push((left, right));
+    }
+    let (w, h) = size.unwrap_or((0, 0));
+    let cal = calibrate_stereo_views(&views, (w.max(0) as u32, h.max(0) as u32), board)?;
+    cal.rig.save(out_yaml)?;
+    let unused_pairs = cal
+        .pairs
+        .iter()
+        .zip(pairs)
+        .filter(|(c, _)| !c.used)
+        .map(|(_, (l, r))| format!("{} | {}", l.display(), r.display()))
+        .collect();
+    let mut warnings = Vec::new();
+    if cal.rms_px >= 1.0 {
+        warnings.push(format!("stereo RMS {:.2} px is high: check --square-mm/--marker-mm, focus, motion blur and that the pairs were captured simultaneously", cal.rms_px));
+    }
+    if cal.pairs_used < 10 {
+        warnings.push(format!("only {} usable pairs: capture 15–30 with the board over the whole image and tilted up to ±45°", cal.pairs_used));
+    }
+    if cal.rig.t.x > 0.0 {
+        warnings.push(format!("T.x = {:+.1} mm > 0: the right camera is left of the left one; are --left-dir and --right-dir swapped?", cal.rig.t.x * 1e3));
+    }
+    Ok(CalibrationSummary {
+        warnings,
+        rms_px: cal.rms_px,
+        left_rms_px: cal.left_rms_px,
+        right_rms_px: cal.right_rms_px,
+        pairs_used: cal.pairs_used,
+        pairs_total: pairs.len(),
+        unused_pairs,
+        image_width: cal.rig.image_width,
+        image_height: cal.rig.image_height,
+        baseline_mm: cal.rig.t.norm() * 1e3,
+        out: out_yaml.display().to_string(),
+    })
+}
+
+/// Writes the printable board ([`CharucoBoardSpec::printable_image`]: squares
+/// of `width_px / squares_x` px, white margin of half a square) as an image
+/// file, format from the extension (PNG recommended). Print it at 100 %
+/// scale and measure a square: the calibration needs the printed sizes.
+pub fn write_board_png(board: &CharucoBoardSpec, width_px: i32, path: &Path) -> Result<()> {
+    let img = board.printable_image(width_px)?;
+    write_image(path, &img)
 }

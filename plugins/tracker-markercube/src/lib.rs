@@ -12,8 +12,11 @@
 //! * [`pose`]: the per-pair estimator with planar-flip rejection and confidence.
 //! * [`calibration`]: cube self-calibration, pivot calibration, ChArUco stereo calibration.
 //! * [`registration`]: `T_C_B` from a table fiducial (§3.3.4), stored and reused.
-//! * [`filter`]: One-Euro filtering; [`tracker`]: the [`Tracker`](rpar_sdk::Tracker) with drop-out hold.
-//! * [`sources`]: cameras, video files, image folders, [`synthetic`] renderer.
+//! * [`filter`]: One-Euro filtering; [`tracker`]: the [`Tracker`] with drop-out
+//!   hold, a speed gate on single-view poses, and the undistorted left image
+//!   as the AR background ([`Tracker::camera_view`], [`tracker::PinholeUndistorter`]).
+//! * [`sources`]: cameras, video files, image folders, [`synthetic`] renderer
+//!   (also replaying a recorded probe motion, [`synthetic::ProbeRecording`]).
 //! * [`cli`]: the library entry of `rpar track`.
 //!
 //! Provider configuration keys of `tracker/stereo-marker-cube` (all optional):
@@ -24,8 +27,14 @@
 //! | `cube` | cube model JSON | the default probe (`DICT_4X4_50`, ids 0–4, 50 mm on 60 mm, tip 150 mm) |
 //! | `source` | `synthetic`, `devices:L,R`, `sbs-device:N`, `video:LEFT,RIGHT`, `sbs-video:FILE`, `folders:LEFT_DIR,RIGHT_DIR` | `synthetic` |
 //! | `registration` | stored `T_C_B` JSON ([`registration::Registration`]) | none (poses in C) |
+//! | `replay` | recorded probe motion in B, JSON ([`synthetic::ProbeRecording`]): `{"fps": 30, "tip_poses_b": [{"t": s, "position_mm": [x,y,z], "quaternion": [w,x,y,z]}, …]}`; rendered by the synthetic cameras at `T_C_T = T_C_B · T_B_tip · T_tip_T` at the recording's times (one frame per poll, looping; [`synthetic::RenderOptions::replay`]). Needs `source=synthetic` and `registration` | none (the built-in Lissajous sweep) |
+//! | `assets_root` | directory that relative paths of `calib`, `cube`, `registration`, `replay` and file sources are resolved against | the working directory |
 //! | `filter` | `one-euro` or `none` | `one-euro` |
 //! | `hold_s` | seconds a lost pose is held, flagged stale | `0.5` |
+//!
+//! The AR demo (`rpar edit`): `source=synthetic`, `replay=tracking/demo-probe-case1.json`,
+//! `registration=tracking/registration-demo.json`, `assets_root=<the assets folder>`;
+//! [`Tracker::camera_view`] then gives the undistorted left image as the AR background.
 //!
 //! ```
 //! use rpar_sdk::prelude::*;
@@ -42,6 +51,7 @@
 
 pub mod calibration;
 pub mod camera;
+pub mod charuco;
 pub mod cli;
 pub mod cube;
 pub mod detect;
@@ -100,32 +110,73 @@ fn split2(v: &str, key: &str) -> Result<(String, String), MarkerCubeError> {
     })
 }
 
+/// Resolves a path given in the provider configuration: absolute paths as
+/// they are, relative ones against `assets_root` when that key is given,
+/// otherwise against the working directory.
+fn config_path(cfg: &ProviderConfig, value: &str) -> PathBuf {
+    let p = Path::new(value);
+    match cfg.get("assets_root") {
+        Some(root) if p.is_relative() => Path::new(root).join(p),
+        _ => p.to_owned(),
+    }
+}
+
 /// Builds the tracker from provider configuration keys (see the crate docs).
 pub fn create_tracker(cfg: &ProviderConfig) -> Result<MarkerCubeTracker, MarkerCubeError> {
     use sources::{Capture, CaptureSpec, ImagePairFolders, StereoSource, SyntheticSource};
     let source_spec = cfg.get("source").unwrap_or("synthetic");
     let rig = match cfg.get("calib") {
-        Some(p) => StereoRig::load(Path::new(p))?,
+        Some(p) => StereoRig::load(&config_path(cfg, p))?,
         None if source_spec == "synthetic" => StereoRig::bumblebee2_like(),
         None => {
             return Err(MarkerCubeError::Invalid { what: "provider config", reason: format!("source {source_spec:?} needs the key `calib` (stereo YAML)") });
         }
     };
     let cube = match cfg.get("cube") {
-        Some(p) => CubeModel::load(Path::new(p))?,
+        Some(p) => CubeModel::load(&config_path(cfg, p))?,
         None => CubeModel::default_probe(),
+    };
+    let registration = match cfg.get("registration") {
+        Some(p) => Some(registration::Registration::load(&config_path(cfg, p))?),
+        None => None,
+    };
+    let replay = match cfg.get("replay") {
+        None => None,
+        Some(p) if source_spec != "synthetic" => {
+            return Err(MarkerCubeError::Invalid {
+                what: "provider config",
+                reason: format!("replay={p:?} renders through the synthetic cameras: it needs source=synthetic, not {source_spec:?}"),
+            });
+        }
+        Some(p) => {
+            let path = config_path(cfg, p);
+            let rec = synthetic::ProbeRecording::load(&path)?;
+            let Some(reg) = registration.as_ref() else {
+                return Err(MarkerCubeError::Invalid {
+                    what: "provider config",
+                    reason: format!(
+                        "replay={}: a recording in the robot base frame needs the key `registration` (a stored T_C_B JSON) to place it in front of the cameras",
+                        path.display()
+                    ),
+                });
+            };
+            Some((rec, reg.t_c_b.iso))
+        }
     };
     let dev = |s: &str| -> Result<i32, MarkerCubeError> {
         s.parse().map_err(|_| MarkerCubeError::Invalid { what: "provider config", reason: format!("device index {s:?} is not an integer") })
     };
     let source: Box<dyn StereoSource> = match source_spec.split_once(':') {
-        None if source_spec == "synthetic" => Box::new(SyntheticSource::new(
-            synthetic::SyntheticSequence::new(rig.clone(), cube.clone(), synthetic::RenderOptions::default(), synthetic::SequenceConfig {
-                frames: 300,
-                ..Default::default()
-            })?,
-            true,
-        )),
+        None if source_spec == "synthetic" => {
+            let sequence = match &replay {
+                Some((rec, t_c_b)) => synthetic::SyntheticSequence::replay(rig.clone(), cube.clone(), synthetic::RenderOptions::replay(), rec, t_c_b, 1)?,
+                None => synthetic::SyntheticSequence::new(rig.clone(), cube.clone(), synthetic::RenderOptions::default(), synthetic::SequenceConfig {
+                    frames: 300,
+                    ..Default::default()
+                })?,
+            };
+            Box::new(SyntheticSource::new(sequence, true))
+        }
         Some(("devices", v)) => {
             let (a, b) = split2(v, "devices")?;
             Box::new(Capture::open(CaptureSpec::Devices(dev(&a)?, dev(&b)?))?)
@@ -133,12 +184,12 @@ pub fn create_tracker(cfg: &ProviderConfig) -> Result<MarkerCubeTracker, MarkerC
         Some(("sbs-device", v)) => Box::new(Capture::open(CaptureSpec::SideBySideDevice(dev(v)?))?),
         Some(("video", v)) => {
             let (a, b) = split2(v, "video")?;
-            Box::new(Capture::open(CaptureSpec::Files(PathBuf::from(a), PathBuf::from(b)))?)
+            Box::new(Capture::open(CaptureSpec::Files(config_path(cfg, &a), config_path(cfg, &b)))?)
         }
-        Some(("sbs-video", v)) => Box::new(Capture::open(CaptureSpec::SideBySideFile(PathBuf::from(v)))?),
+        Some(("sbs-video", v)) => Box::new(Capture::open(CaptureSpec::SideBySideFile(config_path(cfg, v)))?),
         Some(("folders", v)) => {
             let (a, b) = split2(v, "folders")?;
-            Box::new(ImagePairFolders::open(Path::new(&a), Path::new(&b))?)
+            Box::new(ImagePairFolders::open(&config_path(cfg, &a), &config_path(cfg, &b))?)
         }
         _ => {
             return Err(MarkerCubeError::Invalid {
@@ -148,9 +199,7 @@ pub fn create_tracker(cfg: &ProviderConfig) -> Result<MarkerCubeTracker, MarkerC
         }
     };
     let mut t = MarkerCubeTracker::new(rig, cube, source)?;
-    if let Some(p) = cfg.get("registration") {
-        t.set_registration(Some(registration::Registration::load(Path::new(p))?));
-    }
+    t.set_registration(registration);
     match cfg.get("filter") {
         None | Some("one-euro") => {}
         Some("none") => t.filter = None,

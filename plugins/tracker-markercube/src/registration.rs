@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rpar_sdk::{Frame, Pose};
 use serde::{Deserialize, Serialize};
 
@@ -40,6 +40,24 @@ impl Registration {
             return Err(MarkerCubeError::Invalid { what: "registration", reason: format!("expected T_C_B, got T_{}_{}", t_c_b.parent, t_c_b.child) });
         }
         Ok(Self { t_c_b })
+    }
+
+    /// `T_C_B` of a camera at `eye_b` (in B, m) looking at `target_b`, image
+    /// rows parallel to B's xy plane ("up" is B's +z, so the camera must not
+    /// look straight down): C has x right, y down, z forward (OpenCV).
+    pub fn look_at(eye_b: &Point3<f64>, target_b: &Point3<f64>) -> Result<Self> {
+        let bad = |reason: &str| MarkerCubeError::Invalid { what: "registration", reason: reason.to_owned() };
+        let z = (target_b - eye_b).try_normalize(1e-9).ok_or_else(|| bad("look_at: eye and target coincide"))?;
+        let x = z.cross(&Vector3::z()).try_normalize(1e-6).ok_or_else(|| bad("look_at: the view direction is vertical"))?;
+        let y = z.cross(&x);
+        let r_b_c = UnitQuaternion::from_rotation_matrix(&Rotation3::from_basis_unchecked(&[x, y, z]));
+        let t_b_c = Isometry3::from_parts(Translation3::from(eye_b.coords), r_b_c);
+        Ok(Self { t_c_b: Pose::new(Frame::Camera, Frame::Base, t_b_c.inverse()) })
+    }
+
+    /// The camera centre in B (m).
+    pub fn camera_in_base(&self) -> Point3<f64> {
+        Point3::from(self.t_c_b.iso.inverse().translation.vector)
     }
 
     /// Measures `T_C_M` of the fiducial in one stereo pair's detections

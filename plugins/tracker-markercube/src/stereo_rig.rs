@@ -210,11 +210,11 @@ impl StereoRig {
             if c.distortion.is_rational() { c.distortion.coeffs.to_vec() } else { c.distortion.coeffs[..5].to_vec() }
         };
         let mats: [(&str, Mat); 6] = [
-            ("K1", mat_from(&self.left.matrix().transpose().as_slice().to_vec(), 3, 3)?),
+            ("K1", mat_from(self.left.matrix().transpose().as_slice(), 3, 3)?),
             ("D1", mat_from(&d(&self.left), 1, d(&self.left).len())?),
-            ("K2", mat_from(&self.right.matrix().transpose().as_slice().to_vec(), 3, 3)?),
+            ("K2", mat_from(self.right.matrix().transpose().as_slice(), 3, 3)?),
             ("D2", mat_from(&d(&self.right), 1, d(&self.right).len())?),
-            ("R", mat_from(&self.r.transpose().as_slice().to_vec(), 3, 3)?),
+            ("R", mat_from(self.r.transpose().as_slice(), 3, 3)?),
             ("T", mat_from(self.t.as_slice(), 3, 1)?),
         ];
         for (name, m) in &mats {

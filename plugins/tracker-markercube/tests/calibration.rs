@@ -12,10 +12,10 @@ use rpar_tracker_markercube::synthetic::{Motion, RenderOptions, SequenceConfig, 
 fn unit(rng: &mut ChaCha8Rng) -> Vector3<f64> {
     loop {
         let v = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
-        if let Some(u) = v.try_normalize(1e-3) {
-            if v.norm() <= 1.0 {
-                return u;
-            }
+        if let Some(u) = v.try_normalize(1e-3)
+            && v.norm() <= 1.0
+        {
+            return u;
         }
     }
 }

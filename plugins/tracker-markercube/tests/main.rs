@@ -2,5 +2,7 @@
 
 mod accuracy;
 mod calibration;
+mod charuco;
 mod errors;
+mod replay;
 mod tracking;

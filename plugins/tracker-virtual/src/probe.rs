@@ -97,7 +97,27 @@ impl VirtualProbe {
     }
 }
 
+impl From<&rpar_sdk::ManualInput> for InputDelta {
+    fn from(i: &rpar_sdk::ManualInput) -> Self {
+        Self {
+            mouse_px: i.mouse_px,
+            wheel: i.wheel,
+            drag_translate: i.drag_translate,
+            drag_rotate: i.drag_rotate,
+            keys_move: i.keys_move,
+            keys_turn: i.keys_turn,
+            dt: i.dt,
+            reset: i.reset,
+        }
+    }
+}
+
 impl Tracker for VirtualProbe {
+    fn manual_input(&mut self, input: &rpar_sdk::ManualInput) -> bool {
+        self.apply(&InputDelta::from(input));
+        true
+    }
+
     /// The probe is always "seen": a pose is fresh when input changed it since
     /// the last poll (or on the first poll), otherwise it is the same pose, stale.
     fn poll(&mut self, now: f64) -> Result<Option<TrackedPose>, TrackerError> {
@@ -121,5 +141,22 @@ impl Tracker for VirtualProbe {
     /// The virtual probe reports poses in B directly; there is no camera, so no registration.
     fn registration(&self) -> Option<Pose> {
         None
+    }
+}
+
+#[cfg(test)]
+mod manual_input_tests {
+    use super::*;
+
+    #[test]
+    fn host_input_moves_the_probe_through_the_tracker_trait() {
+        let mut tracker: Box<dyn Tracker> = Box::new(VirtualProbe::new(Point3::new(0.4, 0.0, 0.3)));
+        let before = tracker.poll(0.0).unwrap().unwrap().tip_position();
+        let input = rpar_sdk::ManualInput { keys_move: [0.0, 0.0, 1.0], dt: 0.5, ..Default::default() };
+        assert!(tracker.manual_input(&input));
+        let after = tracker.poll(0.1).unwrap().unwrap();
+        assert!(!after.stale);
+        // 0.2 m/s for 0.5 s along +z of B.
+        assert!((after.tip_position() - before - Vector3::new(0.0, 0.0, 0.1)).norm() < 1e-12);
     }
 }

@@ -1,0 +1,302 @@
+//! A full pick-and-place session in a headless app (MinimalPlugins), driven
+//! by injected probe poses and key presses: demonstrate a CFV, create the
+//! control points, delete and insert one, plan, simulate, export, save —
+//! asserting the entities, states and files at each step.
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use bevy::prelude::*;
+use nalgebra::{Isometry3, Point3, UnitQuaternion};
+use rpar_pipeline::session::Session;
+use rpar_sdk::prelude::*;
+use rpar_sdk::registry::TrackerKind;
+use rpar_sdk::{Selection, Shape, TrackerError, TrackerStatus};
+
+use crate::interaction::{InteractionPlugin, ModeFeedback, WorkflowStep};
+use crate::overlay_view::{ActiveOverlay, OverlayEntity, OverlayViewPlugin};
+use crate::plan_view::{PlanViewPlugin, Playback};
+use crate::providers::ProvidersPlugin;
+use crate::replan::{PlanState, ReplanPlugin};
+use crate::robot_view::{LinkHighlight, RobotConfiguration};
+use crate::session::{EditorSession, SessionPlugin};
+
+/// A probe the test moves: the tip pose in B is whatever the test set last.
+#[derive(Clone, Default)]
+struct ScriptedProbe(Arc<Mutex<Option<Point3<f64>>>>);
+
+impl Tracker for ScriptedProbe {
+    fn poll(&mut self, now: f64) -> Result<Option<TrackedPose>, TrackerError> {
+        Ok(self.0.lock().unwrap().map(|p| TrackedPose {
+            stamp: now,
+            tip: Pose::new(Frame::Base, Frame::Tip, Isometry3::from_parts(p.coords.into(), UnitQuaternion::identity())),
+            confidence: 1.0,
+            stale: false,
+        }))
+    }
+    fn status(&self) -> TrackerStatus {
+        TrackerStatus::Tracking
+    }
+}
+
+fn mm(x: f64, y: f64, z: f64) -> Point3<f64> {
+    Point3::new(x * 1e-3, y * 1e-3, z * 1e-3)
+}
+
+struct Harness {
+    app: App,
+    probe: ScriptedProbe,
+    dir: std::path::PathBuf,
+}
+
+impl Harness {
+    fn new(task_text: &str, name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("rpar-editor-session-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let task = dir.join("task.ron");
+        std::fs::write(&task, task_text).unwrap();
+        let probe = ScriptedProbe::default();
+        let mut registry = crate::builtins::builtin_registry(&crate::assets::assets_root());
+        let shared = probe.clone();
+        registry
+            .register::<TrackerKind>(ProviderInfo::builtin("tracker/scripted", "tests", "0", "test probe").unwrap(), move |_: &ProviderConfig| {
+                Ok(Box::new(shared.clone()) as Box<dyn Tracker>)
+            })
+            .unwrap();
+        let registry = Arc::new(registry);
+        let selection = Selection::default().select("tracker/scripted", ProviderConfig::default()).unwrap();
+        let mut app = App::new();
+        app.add_plugins(MinimalPlugins)
+            .init_resource::<Assets<Mesh>>()
+            .init_resource::<Assets<StandardMaterial>>()
+            .init_resource::<ButtonInput<KeyCode>>()
+            .add_plugins(ProvidersPlugin { registry: registry.clone(), selection })
+            .add_plugins(SessionPlugin { registry, task: Some(task), autosave_dir: dir.join("autosave") })
+            .add_plugins((OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin))
+            .init_resource::<RobotConfiguration>()
+            .init_resource::<LinkHighlight>();
+        app.update();
+        app.update(); // the mode's step becomes the state on the next frame
+        assert!(app.world().resource::<EditorSession>().load_failure.is_none(), "{:?}", app.world().resource::<EditorSession>().load_failure);
+        Self { app, probe, dir }
+    }
+
+    fn move_to(&mut self, p: Point3<f64>) {
+        *self.probe.0.lock().unwrap() = Some(p);
+        self.app.update();
+    }
+
+    fn press(&mut self, key: KeyCode) {
+        let mut keys = self.app.world_mut().resource_mut::<ButtonInput<KeyCode>>();
+        keys.press(key);
+        self.app.update();
+        let mut keys = self.app.world_mut().resource_mut::<ButtonInput<KeyCode>>();
+        keys.release(key);
+        keys.clear();
+        self.app.update(); // state transitions apply on the next frame
+    }
+
+    fn step(&self) -> usize {
+        self.app.world().resource::<State<WorkflowStep>>().get().0
+    }
+
+    fn last_error(&self) -> Option<String> {
+        self.app.world().resource::<ModeFeedback>().last_error.clone()
+    }
+
+    fn item_len(&self, id: &str) -> Option<usize> {
+        self.app.world().resource::<ActiveOverlay>().overlay.items.iter().find(|i| i.id == id).map(|i| match &i.shape {
+            Shape::Points(p) | Shape::Polyline(p) => p.len(),
+            Shape::Spheres { centres, .. } => centres.len(),
+            _ => 0,
+        })
+    }
+
+    fn entities(&mut self, id: &str) -> usize {
+        let world = self.app.world_mut();
+        let mut q = world.query::<&OverlayEntity>();
+        q.iter(world).filter(|e| e.id == id).count()
+    }
+
+    fn request_points(&self) -> Vec<Point3<f64>> {
+        let providers = self.app.world().resource::<crate::Providers>();
+        let mode = providers.mode.as_ref().unwrap().lock().unwrap();
+        mode.path_request().map(|r| r.points).unwrap_or_default()
+    }
+
+    /// Updates until the plan of the newest request is published.
+    fn settle_plan(&mut self) {
+        for _ in 0..3000 {
+            self.app.update();
+            let s = self.app.world().resource::<PlanState>();
+            if !s.is_running() && s.current.as_ref().is_some_and(|(g, _)| *g == s.requested) {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        panic!("the plan did not finish");
+    }
+}
+
+/// Case study I without control points: the session starts at "create control points".
+fn task_without_points() -> String {
+    let text = std::fs::read_to_string(crate::assets::assets_root().join("tasks/case1-pick-and-place.ron")).unwrap();
+    let start = text.find("control_points_mm: [").unwrap();
+    let end = start + text[start..].find(']').unwrap() + 1;
+    format!("{}control_points_mm: []{}", &text[..start], &text[end..])
+}
+
+const CONTROL_POINTS_MM: [(f64, f64, f64); 6] =
+    [(206.8, -173.6, 380.0), (218.4, -158.7, 418.0), (260.8, -69.9, 425.0), (260.8, 69.9, 425.0), (218.4, 158.7, 418.0), (206.8, 173.6, 380.0)];
+
+#[test]
+fn a_full_pick_and_place_session() {
+    let mut h = Harness::new(&task_without_points(), "full");
+    assert_eq!(h.step(), 2, "a task with start, goal and CFV but no points opens at 'create control points'");
+    let cfv_before = h.item_len("cfv").expect("the task's CFV is shown");
+    assert_eq!(h.entities("cfv"), cfv_before, "one sphere entity per CFV sphere");
+
+    // Demonstrate more free space: back to the demonstration step, one stroke.
+    h.press(KeyCode::PageUp);
+    assert_eq!(h.step(), 1, "{:?}", h.last_error());
+    h.move_to(mm(255.0, -40.0, 430.0));
+    h.press(KeyCode::Space);
+    for k in 0..=16 {
+        h.move_to(mm(255.0, -40.0 + 5.0 * f64::from(k), 430.0));
+    }
+    h.press(KeyCode::KeyR);
+    assert_eq!(h.item_len("demonstration"), Some(17), "the stroke's samples are shown");
+    h.press(KeyCode::PageDown);
+    assert_eq!(h.step(), 2, "{:?}", h.last_error());
+    assert_eq!(h.item_len("cfv"), Some(cfv_before + 17), "the stroke joined the CFV");
+    assert_eq!(h.entities("cfv"), cfv_before + 17);
+    assert_eq!(h.entities("demonstration"), 0);
+
+    // Control points.
+    let generation0 = h.app.world().resource::<ModeFeedback>().path_generation;
+    for &(x, y, z) in &CONTROL_POINTS_MM {
+        h.move_to(mm(x, y, z));
+        h.press(KeyCode::Space);
+        assert!(h.last_error().is_none(), "{:?}", h.last_error());
+    }
+    assert_eq!(h.item_len("control-points"), Some(6));
+    assert_eq!(h.app.world().resource::<ModeFeedback>().path_generation, generation0 + 6);
+    let placed = h.request_points();
+    assert_eq!(placed.len(), 8);
+
+    // Modify: delete the third point, insert it again in its gap.
+    h.press(KeyCode::PageDown);
+    assert_eq!(h.step(), 3, "{:?}", h.last_error());
+    let (x, y, z) = CONTROL_POINTS_MM[2];
+    h.move_to(mm(x, y, z));
+    assert_eq!(h.item_len("selection"), Some(1), "the nearest point is highlighted");
+    h.press(KeyCode::Delete);
+    assert_eq!(h.item_len("control-points"), Some(5), "{:?}", h.last_error());
+    h.move_to(mm(x, y, z));
+    h.press(KeyCode::Insert);
+    assert_eq!(h.item_len("control-points"), Some(6), "{:?}", h.last_error());
+    let modified = h.request_points();
+    for (a, b) in modified.iter().zip(&placed) {
+        assert!((a - b).norm() < 1e-12, "the point came back to its place");
+    }
+
+    // Plan: the background job publishes a checked, optimised, simulated result.
+    h.settle_plan();
+    let outcome = {
+        let s = h.app.world().resource::<PlanState>();
+        s.current.as_ref().unwrap().1.clone().expect("plan succeeded")
+    };
+    let traj = outcome.trajectory().expect("the path passed its checks").clone();
+    assert!(traj.duration > 0.5 && traj.duration < 20.0, "T = {}", traj.duration);
+    assert!(outcome.replan.as_ref().unwrap().samples.issues.is_empty());
+    assert_eq!(outcome.ladder.len(), 5, "the κ_τ ladder was solved");
+    let ladder: Vec<f64> = outcome.ladder.iter().map(|(_, t)| t.as_ref().unwrap().duration).collect();
+    assert!(ladder.windows(2).all(|w| w[0] < w[1]), "larger κ_τ, longer trajectory: {ladder:?}");
+    let sim = outcome.simulation().expect("simulated").clone();
+    // At the task's κ_τ the plain PD + gravity controller halts early on
+    // torque (the §4.5.3 loop of `rpar plan` would re-plan): the summary
+    // says so and playback shows the halting link.
+    assert!(sim.steps() > 0);
+    if let Some(halt) = &sim.halt {
+        assert!(outcome.summary.contains("simulation halted"), "{}", outcome.summary);
+        assert!(halt.mu > 1.0);
+    }
+    h.press(KeyCode::PageDown);
+    assert_eq!(h.step(), 4, "{:?}", h.last_error());
+
+    // Simulate: playback moves the robot along the simulated joint values.
+    h.press(KeyCode::PageDown);
+    assert_eq!(h.step(), 5);
+    h.app.world_mut().resource_mut::<Playback>().restart();
+    h.app.world_mut().resource_mut::<Playback>().playing = false;
+    h.app.world_mut().resource_mut::<Playback>().time = 0.5 * traj.duration;
+    h.app.update();
+    let k = ((0.5 * traj.duration / sim.period).floor() as usize).min(sim.steps() - 1);
+    let q = h.app.world().resource::<RobotConfiguration>().0.clone();
+    for (a, b) in q.iter().zip(sim.q.row(k)) {
+        assert!((a - b).abs() < 0.05, "robot drawn at the simulated configuration: {q:?} vs {:?}", sim.q.row(k));
+    }
+    let hot = h.app.world().resource::<LinkHighlight>().0.expect("the link of largest m_u is highlighted");
+    assert_eq!(hot.0, sim.mu_joint[k] + 1);
+
+    // Export: the program of the current trajectory, a real file.
+    h.press(KeyCode::PageDown);
+    assert_eq!(h.step(), 6);
+    let robot = h.app.world().resource::<crate::Providers>().robot().unwrap();
+    let samples = rpar_pipeline::resample(&traj, 0.01).unwrap();
+    let program = h.dir.join("program.acl");
+    let mut file = std::fs::File::create(&program).unwrap();
+    let meta = rpar_pipeline::ExportMeta::default();
+    let format = robot.exporters().first().map(|e| e.format().to_owned()).expect("the robot has an exporter");
+    rpar_pipeline::export_samples(robot.as_ref(), &samples, &format, &meta, &mut file).unwrap();
+    assert!(std::fs::metadata(&program).unwrap().len() > 100);
+
+    // Save, and reopen: the same path request and step.
+    let saved = h.dir.join("saved.ron");
+    h.app.world_mut().resource_mut::<EditorSession>().save_request = Some(Some(saved.clone()));
+    h.app.update();
+    assert!(!h.app.world().resource::<EditorSession>().dirty);
+    let registry = crate::builtins::builtin_registry(&crate::assets::assets_root());
+    let (session, planner) = Session::open(&saved, &registry).unwrap();
+    assert!(session.task.events.len() >= 6 + 2 + 16, "the accepted events were recorded: {}", session.task.events.len());
+    assert_eq!(planner.mode.current_step(), 6);
+    let reopened = planner.mode.path_request().unwrap().points;
+    assert_eq!(reopened.len(), modified.len());
+    for (a, b) in reopened.iter().zip(&modified) {
+        assert!((a - b).norm() < 1e-9);
+    }
+}
+
+#[test]
+fn a_corrupted_session_reports_and_offers_the_autosave() {
+    let mut h = Harness::new(&task_without_points(), "corrupt");
+    h.move_to(mm(206.8, -173.6, 380.0));
+    h.press(KeyCode::Space);
+    // Force an autosave now.
+    {
+        let mut es = h.app.world_mut().resource_mut::<EditorSession>();
+        es.last_autosave = None;
+    }
+    h.app.update();
+    let auto = h.app.world().resource::<EditorSession>().last_autosave.clone().expect("autosaved").0;
+    assert!(auto.is_file());
+    // The task file gets corrupted; opening it again fails with a located
+    // error and offers the autosave; the session in memory is kept.
+    let task = h.dir.join("task.ron");
+    std::fs::write(&task, "Task(name: \"broken\", robot: ").unwrap();
+    let points_before = h.request_points();
+    h.app.world_mut().resource_mut::<EditorSession>().open_request = Some(task.clone());
+    h.app.update();
+    let es = h.app.world().resource::<EditorSession>();
+    let failure = es.load_failure.clone().expect("the failure is reported");
+    assert_eq!(failure.path, task);
+    assert!(failure.message.contains("task.ron:1:"), "{}", failure.message);
+    assert_eq!(failure.autosave.as_deref(), Some(auto.as_path()));
+    assert_eq!(h.request_points(), points_before, "no user data lost");
+    // Taking the autosave restores the edit.
+    h.app.world_mut().resource_mut::<EditorSession>().open_request = Some(auto);
+    h.app.update();
+    assert!(h.app.world().resource::<EditorSession>().load_failure.is_none());
+    assert_eq!(h.request_points(), points_before);
+}
