@@ -64,7 +64,10 @@ pub fn run(registry: Arc<Registry>, selection: Selection, options: EditOptions) 
         autosave_dir: options.autosave_dir.clone().unwrap_or_else(rpar_pipeline::session::autosave_dir),
     })
     .add_plugins((ViewportPlugin, ArViewPlugin, RobotViewPlugin, OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin));
-    if !options.hide_panels {
+    if options.hide_panels {
+        // egui still runs its pass (its textures must be consumed), empty.
+        app.add_systems(bevy_egui::EguiPrimaryContextPass, empty_egui_pass);
+    } else {
         app.add_plugins((PanelsPlugin, PlanningPanelsPlugin));
     }
     if let Some(path) = options.screenshot {
@@ -76,6 +79,12 @@ pub fn run(registry: Arc<Registry>, selection: Selection, options: EditOptions) 
         .add_systems(Last, take_screenshot);
     }
     app.run()
+}
+
+fn empty_egui_pass(mut contexts: bevy_egui::EguiContexts) -> Result {
+    let ctx = contexts.ctx_mut()?;
+    bevy_egui::egui::Area::new(bevy_egui::egui::Id::new("rpar-empty")).show(ctx, |_| {});
+    Ok(())
 }
 
 #[derive(Resource)]
@@ -93,8 +102,21 @@ fn take_screenshot(
     frames: Res<FrameCount>,
     mut request: ResMut<ScreenshotRequest>,
     mut exit: MessageWriter<AppExit>,
+    camera: Option<(
+        Res<crate::providers::Providers>,
+        Res<crate::interaction::ProbeState>,
+        Res<crate::interaction::TrackerFeed>,
+        Res<crate::viewport::ViewMode>,
+    )>,
 ) {
-    if !request.taken && frames.0 >= request.frame {
+    // A camera tracker's first image may take a few frames: wait for it
+    // (bounded by the timeout below) so the picture shows the AR view.
+    let camera_pending = camera.is_some_and(|(providers, probe, feed, mode)| {
+        let not_polled_yet = providers.tracker.is_some() && probe.status.is_none();
+        let ar_coming = feed.view.is_some() && feed.registration.is_some() && *mode != crate::viewport::ViewMode::Ar;
+        not_polled_yet || ar_coming
+    });
+    if !request.taken && frames.0 >= request.frame && !camera_pending {
         request.taken = true;
         info!("writing screenshot to {}", request.path.display());
         commands

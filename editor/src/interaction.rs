@@ -163,11 +163,17 @@ fn poll_once(tracker: &mut dyn rpar_sdk::Tracker, now: f64) -> Polled {
 struct TrackerWorker {
     latest: std::sync::Arc<std::sync::Mutex<Option<Polled>>>,
     stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
 }
 
 impl Drop for TrackerWorker {
     fn drop(&mut self) {
+        // Let the poll in progress finish: a camera library torn down under
+        // a running poll at process exit crashes.
         self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
     }
 }
 
@@ -205,7 +211,7 @@ fn start_worker(providers: &Providers, hz: u32) -> Option<TrackerWorker> {
         }
     });
     match spawned {
-        Ok(_) => Some(TrackerWorker { latest, stop }),
+        Ok(thread) => Some(TrackerWorker { latest, stop, thread: Some(thread) }),
         Err(e) => {
             error!("could not start the tracker thread: {e}");
             None

@@ -53,7 +53,7 @@ fn main() -> ExitCode {
                 }
             };
             let options = EditOptions {
-                screenshot: args.screenshot,
+                screenshot: args.screenshot.clone(),
                 screenshot_frame: args.screenshot_frame,
                 size: args.size,
                 task: edit_task(&args, &assets),
