@@ -4,7 +4,9 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use rpar_optim_logbarrier::{joint_path_from_fns, reachability::ReachabilityOptimizer, solve::optimize};
+use rpar_optim_logbarrier::solve::{optimize, solve};
+use rpar_optim_logbarrier::start::feasible_start;
+use rpar_optim_logbarrier::{Prepared, joint_path_from_fns, reachability::ReachabilityOptimizer};
 use rpar_robot_serial::{load_robot, plugin::repo_assets_root};
 use rpar_sdk::{JointLimit, JointPath, Limits, Optimizer, OptimizerParams, RobotModel};
 
@@ -37,6 +39,17 @@ fn bench(c: &mut Criterion) {
         let mut g = c.benchmark_group(format!("reachability/{name}"));
         let p = path(200);
         g.bench_function("200", |b| b.iter(|| ReachabilityOptimizer.optimize(&robot, &p, &lim, &params).unwrap()));
+        g.finish();
+    }
+    // Per-part breakdown at N = 200: the feasible start alone, and Newton +
+    // certificate + trajectory from a prepared problem.
+    for (name, vel) in [("torque-bound", Some(5.0)), ("velocity-bound", None)] {
+        let lim = limits(&robot, vel);
+        let p = path(200);
+        let prep = Prepared::new(&robot, &p, &lim, params.b_start, params.b_end).unwrap();
+        let mut g = c.benchmark_group(format!("parts/{name}"));
+        g.bench_function("start/200", |b| b.iter(|| feasible_start(&prep.problem).unwrap()));
+        g.bench_function("newton/200", |b| b.iter(|| solve(&prep, &p, &params).unwrap()));
         g.finish();
     }
     let mut g = c.benchmark_group("coefficients");

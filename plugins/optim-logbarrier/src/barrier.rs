@@ -149,6 +149,41 @@ impl BarrierProblem {
         self.alpha[k] * x + self.beta[k] * y + self.g[k] + self.v[k] * (0.5 * (x + y)).max(0.0).sqrt()
     }
 
+    /// Whether b is strictly feasible: every interior b_i > 0 and finite,
+    /// every torque and velocity row strictly satisfied — exactly when
+    /// [`Self::evaluate`] returns a value (short of overflow in Ω itself).
+    pub fn is_strictly_feasible(&self, b: &[f64]) -> bool {
+        let n = self.n;
+        if b.len() != n + 1 || b[1..n].iter().any(|x| !(*x > 0.0 && x.is_finite())) {
+            return false;
+        }
+        let nd = self.ndof;
+        for i in 0..n {
+            let (x, y) = (b[i], b[i + 1]);
+            let s = x.max(0.0).sqrt() + y.max(0.0).sqrt();
+            if s.is_nan() || s <= 0.0 {
+                return false;
+            }
+            let rb = (0.5 * (x + y)).max(0.0).sqrt();
+            let mut ok = true;
+            for j in 0..nd {
+                let k = i * nd + j;
+                let mut tau = self.alpha[k] * x + self.beta[k] * y + self.g[k];
+                if self.viscous {
+                    tau += self.v[k] * rb;
+                }
+                ok &= (self.tau_max[j] - tau > 0.0) & (tau - self.tau_min[j] > 0.0);
+                if self.kv[k] != 0.0 {
+                    ok &= self.vmax2[j] - self.kv[k] * (x + y) > 0.0;
+                }
+            }
+            if !ok {
+                return false;
+            }
+        }
+        true
+    }
+
     /// The objective Ω(b) of eq. B.1, or `None` if b is not strictly
     /// feasible (a bound reached, an interior b_i ≤ 0). With `derivs`
     /// = (gradient, Hessian diagonal, Hessian off-diagonal) over the free
@@ -368,58 +403,81 @@ impl BarrierProblem {
             rx = ry;
             irx = iry;
             let xy = x + y;
+            // Per segment: the slack products (range-checked once), the
+            // velocity terms' Σ r and Σ r² (r = kv/sv; their gradient and
+            // Hessian entries are the same for x and y), and one feasibility
+            // flag instead of a branch per row.
+            let (mut seg_t, mut seg_v) = (1.0f64, 1.0f64);
+            let (mut vr, mut vr2) = (0.0, 0.0);
+            let mut ok = true;
             for j in 0..nd {
                 let (al, be) = (al_r[j], be_r[j]);
                 let tau = al * x + be * y + g_r[j];
                 let sh = hi_b[j] - tau;
                 let sl = tau - lo_b[j];
-                if sh.is_nan() || sl.is_nan() || sh <= 0.0 || sl <= 0.0 {
-                    return None;
-                }
                 let pt = sh * sl;
-                prod_t *= pt;
+                let kv = kv_r[j];
+                // One division for the three inverse slacks (sv = 1 without a velocity row).
+                let sv = if kv != 0.0 { vm_b[j] - kv * xy } else { 1.0 };
+                ok &= (sh > 0.0) & (sl > 0.0) & (sv > 0.0);
+                seg_t *= pt;
+                seg_v *= sv;
+                let q = 1.0 / (pt * sv);
+                let ipt = sv * q;
+                let (ih, il) = (sl * ipt, sh * ipt);
+                let isv = if kv != 0.0 { pt * q } else { 0.0 };
+                inv_r[3 * j] = ih;
+                inv_r[3 * j + 1] = il;
+                inv_r[3 * j + 2] = isv;
+                let d1 = w.tau * (ih - il);
+                let d2 = w.tau * (ih * ih + il * il);
+                let d2a = d2 * al;
+                gx += d1 * al;
+                gy += d1 * be;
+                hxx += d2a * al;
+                hxy += d2a * be;
+                hyy += d2 * be * be;
+                let r = kv * isv;
+                vr += r;
+                vr2 += r * r;
+            }
+            if !ok {
+                return None;
+            }
+            // Slack products: fold into the logarithm only near under/overflow
+            // (a product of ≤ 8 factors that underflowed to 0 or subnormal is
+            // re-summed as logarithms, giving −∞ exactly when a factor is 0).
+            if (1e-150..1e150).contains(&seg_t) {
+                prod_t *= seg_t;
                 if !(1e-150..1e150).contains(&prod_t) {
                     log_t += prod_t.ln();
                     prod_t = 1.0;
                 }
-                let kv = kv_r[j];
-                // One division for the three inverse slacks (sv = 1 without a velocity row).
-                let sv = if kv != 0.0 { vm_b[j] - kv * xy } else { 1.0 };
-                if sv.is_nan() || sv <= 0.0 {
-                    return None;
-                }
-                let q = 1.0 / (pt * sv);
-                let ipt = sv * q;
-                let (ih, il) = (sl * ipt, sh * ipt);
-                inv_r[3 * j] = ih;
-                inv_r[3 * j + 1] = il;
-                let d1 = w.tau * (ih - il);
-                let d2 = w.tau * (ih * ih + il * il);
-                gx += d1 * al;
-                gy += d1 * be;
-                hxx += d2 * al * al;
-                hxy += d2 * al * be;
-                hyy += d2 * be * be;
-                if kv != 0.0 {
-                    prod_v *= sv;
-                    if !(1e-150..1e150).contains(&prod_v) {
-                        log_v += prod_v.ln();
-                        prod_v = 1.0;
-                    }
-                    let isv = pt * q;
-                    inv_r[3 * j + 2] = isv;
-                    let r = kv * isv;
-                    let d1 = w.vel * r;
-                    let d2 = d1 * r;
-                    gx += d1;
-                    gy += d1;
-                    hxx += d2;
-                    hxy += d2;
-                    hyy += d2;
-                } else {
-                    inv_r[3 * j + 2] = 0.0;
+            } else {
+                for j in 0..nd {
+                    let tau = al_r[j] * x + be_r[j] * y + g_r[j];
+                    log_t += ((hi_b[j] - tau) * (tau - lo_b[j])).ln();
                 }
             }
+            if (1e-150..1e150).contains(&seg_v) {
+                prod_v *= seg_v;
+                if !(1e-150..1e150).contains(&prod_v) {
+                    log_v += prod_v.ln();
+                    prod_v = 1.0;
+                }
+            } else {
+                for j in 0..nd {
+                    if kv_r[j] != 0.0 {
+                        log_v += (vm_b[j] - kv_r[j] * xy).ln();
+                    }
+                }
+            }
+            let (d1, d2) = (w.vel * vr, w.vel * vr2);
+            gx += d1;
+            gy += d1;
+            hxx += d2;
+            hxy += d2;
+            hyy += d2;
             // Free variable b_k sits at index k − 1.
             if fx {
                 g[i - 1] = carry_g + gx;

@@ -8,7 +8,7 @@
 //! [`JointPath`]) or at the grid points for reachability (row 2i).
 
 use rpar_sdk::error::Constraint;
-use rpar_sdk::{JointPath, Limits, PlanError, RobotError, RobotModel};
+use rpar_sdk::{JointPath, Limits, PathDynamics, PlanError, RobotError, RobotModel};
 
 /// Where the coefficients are sampled.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -131,10 +131,13 @@ impl PathCoefficients {
             tau_max: limits.joints().iter().map(|l| l.torque_max).collect(),
             vel_max: limits.joints().iter().map(|l| l.velocity_max).collect(),
         };
+        // One reusable buffer: models that override `fill_path_dynamics`
+        // (rpar-robot-serial does) evaluate without allocating.
+        let mut pd = PathDynamics::default();
         for k in 0..count {
             let r = row_of(k);
             let (q, dq, ddq) = (path.q().row(r), path.dq().row(r), path.ddq().row(r));
-            let pd = robot.path_dynamics(q, dq, ddq)?;
+            robot.fill_path_dynamics(q, dq, ddq, &mut pd)?;
             for (what, vec) in [("m(s)", &pd.m), ("c(s)", &pd.c), ("g(s)", &pd.g), ("v(s)", &pd.v)] {
                 if vec.len() != ndof {
                     return Err(PlanError::Robot(RobotError::DofMismatch { what, expected: ndof, got: vec.len() }));
@@ -143,10 +146,10 @@ impl PathCoefficients {
                     return Err(PlanError::Robot(RobotError::NotFinite { what, index, value: vec[index] }));
                 }
             }
-            out.m.extend(pd.m.iter());
-            out.c.extend(pd.c.iter());
-            out.g.extend(pd.g.iter());
-            out.v.extend(pd.v.iter());
+            out.m.extend_from_slice(pd.m.as_slice());
+            out.c.extend_from_slice(pd.c.as_slice());
+            out.g.extend_from_slice(pd.g.as_slice());
+            out.v.extend_from_slice(pd.v.as_slice());
             out.dq.extend_from_slice(dq);
             out.ddq.extend_from_slice(ddq);
         }

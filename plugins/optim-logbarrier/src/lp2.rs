@@ -30,14 +30,12 @@ impl HalfPlane {
         Self { a, b, h }
     }
 
-    /// The same half-plane scaled so that |a| + |b| = 1 (a zero normal is kept).
-    fn normalised(self) -> Self {
+    /// `|a| + |b|`, the scale of the tolerance tests (1 for a zero or
+    /// non-finite normal). The tests below are those of the half-plane
+    /// scaled to |a| + |b| = 1, written without the divisions.
+    fn scale(&self) -> f64 {
         let n = self.a.abs() + self.b.abs();
-        if n > 0.0 && n.is_finite() {
-            Self::new(self.a / n, self.b / n, self.h / n)
-        } else {
-            self
-        }
+        if n > 0.0 && n.is_finite() { n } else { 1.0 }
     }
 
     /// `a·x + b·y − h` (≤ 0 inside).
@@ -75,16 +73,22 @@ impl Interval {
 /// Relative tolerance for "0 ≤ rhs" tests on normalised half-planes.
 const TOL: f64 = 1e-12;
 
-fn push_bound(iv: &mut Interval, coef: f64, rhs: f64, scale: f64) -> bool {
-    // coef·x ≤ rhs
-    if coef.abs() <= TOL * scale {
-        return rhs >= -TOL * scale.max(rhs.abs());
-    }
-    let v = rhs / coef;
-    if coef > 0.0 {
-        iv.hi = iv.hi.min(v);
+/// `coef·x ≤ rhs` into (lo, hi), for a constraint of tolerance scale
+/// `scale`; `false` if it is infeasible for every x.
+#[inline(always)]
+fn push_bound(lo: &mut f64, hi: &mut f64, coef: f64, rhs: f64, scale: f64) -> bool {
+    if coef > TOL * scale {
+        let v = rhs / coef;
+        if v < *hi {
+            *hi = v;
+        }
+    } else if coef < -TOL * scale {
+        let v = rhs / coef;
+        if v > *lo {
+            *lo = v;
+        }
     } else {
-        iv.lo = iv.lo.max(v);
+        return rhs >= -TOL * scale.max(rhs.abs());
     }
     true
 }
@@ -100,48 +104,49 @@ fn push_bound(iv: &mut Interval, coef: f64, rhs: f64, scale: f64) -> bool {
 /// assert_eq!((s.lo, s.hi), (0.0, 1.0));
 /// ```
 pub fn project_x(planes: &[HalfPlane]) -> Option<Interval> {
-    const CAP: usize = 48;
-    let mut iv = Interval::new(f64::NEG_INFINITY, f64::INFINITY);
-    // Scale every plane by 1/(|a| + |b|) once (cheaper than a Euclidean norm,
-    // same effect on the tolerances) and split by the sign of b.
-    let mut ups = [HalfPlane::new(0.0, 0.0, 0.0); CAP];
-    let mut los = [HalfPlane::new(0.0, 0.0, 0.0); CAP];
+    const CAP: usize = 32;
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    // Split by the sign of b (relative to |a| + |b|), keeping each plane's scale.
+    let zero = (HalfPlane::new(0.0, 0.0, 0.0), 0.0);
+    let mut ups = [zero; CAP];
+    let mut los = [zero; CAP];
     let (mut nu, mut nl) = (0usize, 0usize);
-    let mut spill: Vec<HalfPlane> = Vec::new(); // only for > CAP planes of one sign
-    let mut spill_lo: Vec<HalfPlane> = Vec::new();
+    let mut spill: Vec<(HalfPlane, f64)> = Vec::new(); // only for > CAP planes of one sign
+    let mut spill_lo: Vec<(HalfPlane, f64)> = Vec::new();
     for p in planes {
         if !(p.a.is_finite() && p.b.is_finite()) || p.h.is_nan() {
             return None;
         }
-        let p = p.normalised();
-        if p.b > TOL {
+        let s = p.scale();
+        if p.b > TOL * s {
             if nu < CAP {
-                ups[nu] = p;
+                ups[nu] = (*p, s);
                 nu += 1;
             } else {
-                spill.push(p);
+                spill.push((*p, s));
             }
-        } else if p.b < -TOL {
+        } else if p.b < -TOL * s {
             if nl < CAP {
-                los[nl] = p;
+                los[nl] = (*p, s);
                 nl += 1;
             } else {
-                spill_lo.push(p);
+                spill_lo.push((*p, s));
             }
-        } else if !push_bound(&mut iv, p.a, p.h, 1.0) {
+        } else if !push_bound(&mut lo, &mut hi, p.a, p.h, s) {
             return None;
         }
     }
-    for u in ups[..nu].iter().chain(&spill) {
-        for l in los[..nl].iter().chain(&spill_lo) {
+    for (u, su) in ups[..nu].iter().chain(&spill) {
+        for (l, sl) in los[..nl].iter().chain(&spill_lo) {
             // u.b > 0, l.b < 0: (u.b·l.a − l.b·u.a) x ≤ u.b·l.h − l.b·u.h
             let coef = u.b * l.a - l.b * u.a;
             let rhs = u.b * l.h - l.b * u.h;
-            if !push_bound(&mut iv, coef, rhs, 1.0) {
+            if !push_bound(&mut lo, &mut hi, coef, rhs, su * sl) {
                 return None;
             }
         }
     }
+    let iv = Interval::new(lo, hi);
     (!iv.is_empty()).then_some(iv)
 }
 
@@ -149,14 +154,15 @@ pub fn project_x(planes: &[HalfPlane]) -> Option<Interval> {
 /// `x` is outside the shadow). Bounds that cross by round-off (≤ 1e-9
 /// relative) are snapped to their midpoint.
 pub fn y_range(planes: &[HalfPlane], x: f64) -> Option<Interval> {
-    let mut iv = Interval::new(f64::NEG_INFINITY, f64::INFINITY);
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
     for p in planes {
-        let p = p.normalised();
         // b·y ≤ h − a·x
-        if !push_bound(&mut iv, p.b, p.h - p.a * x, 1.0 + (p.a * x).abs()) {
+        let ax = p.a * x;
+        if !push_bound(&mut lo, &mut hi, p.b, p.h - ax, p.scale() + ax.abs()) {
             return None;
         }
     }
+    let iv = Interval::new(lo, hi);
     // At a vertex the two bounds may cross by round-off: snap them.
     if iv.lo > iv.hi && iv.lo - iv.hi <= 1e-9 * (1.0 + iv.lo.abs() + iv.hi.abs()) {
         let mid = 0.5 * (iv.lo + iv.hi);

@@ -106,14 +106,15 @@ pub fn minimize(
         let mut reg = 0.0;
         let dmax = ws.diag.iter().fold(0.0f64, |a, d| a.max(d.abs())).max(1e-300);
         loop {
-            if reg > 0.0 {
+            let solved = if reg > 0.0 {
                 for k in 0..m {
                     ws.tdiag[k] = ws.diag[k] + reg;
                 }
+                tridiagonal::solve_spd(&ws.tdiag, &ws.off, &ws.rhs, &mut ws.dir, &mut ws.scratch)
             } else {
-                ws.tdiag.copy_from_slice(&ws.diag);
-            }
-            if tridiagonal::solve_spd(&ws.tdiag, &ws.off, &ws.rhs, &mut ws.dir, &mut ws.scratch) {
+                tridiagonal::solve_spd(&ws.diag, &ws.off, &ws.rhs, &mut ws.dir, &mut ws.scratch)
+            };
+            if solved {
                 break;
             }
             reg = if reg == 0.0 { 1e-12 * dmax } else { reg * 100.0 };

@@ -10,7 +10,7 @@
 //! 2. The shrink: torque
 //!    bounds pulled in by θ·(τ̄ − τ̲)/2, velocity bound q̇max² by a factor
 //!    1 − θ; θ starts at a quarter of the margin of g alone. A forward pass
-//!    then takes b_{i+1} at the fraction ρ = 0.95 (else 0.5, 0.1) of its
+//!    then takes b_{i+1} at the fraction ρ = 0.98 (else 0.5, 0.1) of its
 //!    allowed range ([`chain::track`]). Any point of
 //!    the shrunk set is strictly inside the original one. θ is tried from 0.5
 //!    down to 1e-7, so any problem whose feasible set has an interior gets a
@@ -45,16 +45,17 @@ pub struct Start {
     pub margin: f64,
 }
 
-/// The margins tried, largest first.
 /// The fractions ρ of the allowed range tried by the forward pass. The
 /// time-optimal b lies near the top of the feasible set, so a high first ρ
-/// starts Newton closer to the solution (Scorbot N = 200: 17 instead of
-/// 22–23 steps with θ as below); 0.5 and 0.1 are the fallbacks.
-const RHOS: [f64; 3] = [0.95, 0.5, 0.1];
+/// starts Newton closer to the solution (Scorbot N = 200 with θ as below:
+/// 22–23 steps at ρ = 0.9, 17 at 0.95, 15 at 0.98; 14–17 over N = 100…800);
+/// 0.5 and 0.1 are the fallbacks.
+const RHOS: [f64; 3] = [0.98, 0.5, 0.1];
 
 /// The first margin θ as a fraction of g's own margin (the shrink pulls the
 /// start away from the optimum: a quarter, measured, is faster than a half).
 const START_FRACTION_OF_G_MARGIN: f64 = 0.25;
+/// The margins tried after the first, largest first.
 const MARGINS: [f64; 9] = [0.5, 0.25, 0.1, 0.03, 1e-2, 1e-3, 1e-4, 1e-5, 1e-7];
 
 /// The two torque rows of joint j on segment i (`k = i·ndof + j`), both
@@ -103,7 +104,6 @@ fn segment_planes_merged(p: &BarrierProblem, i: usize, theta: f64, out: &mut Vec
 /// Feasibility, upper bounds and a strictly feasible start, or the typed error.
 pub fn feasible_start(p: &BarrierProblem) -> Result<Start, PlanError> {
     let n = p.n;
-    let weights = p.weights(1.0, 1.0);
     // Near rest τ ≈ g, so no margin above g's own distance to the bounds can
     // work: start at a quarter of it.
     let theta_g = (0..p.n * p.ndof)
@@ -115,15 +115,25 @@ pub fn feasible_start(p: &BarrierProblem) -> Result<Start, PlanError> {
         .fold(f64::INFINITY, f64::min);
     let first = (START_FRACTION_OF_G_MARGIN * theta_g).min(MARGINS[0]);
     let margins = std::iter::once(first).filter(|t| *t > 0.0).chain(MARGINS.into_iter().filter(|t| *t < first));
+    // The stage polygons of one θ, built once for the backward and the forward pass.
+    let mut cache: Vec<HalfPlane> = Vec::with_capacity(n * (2 * p.ndof + 1));
+    let mut offsets: Vec<usize> = Vec::with_capacity(n + 1);
     for theta in margins {
-        let stage = |i: usize, out: &mut Vec<HalfPlane>| segment_planes_merged(p, i, theta, out);
+        cache.clear();
+        offsets.clear();
+        offsets.push(0);
+        for i in 0..n {
+            segment_planes_merged(p, i, theta, &mut cache);
+            offsets.push(cache.len());
+        }
+        let stage = |i: usize, out: &mut Vec<HalfPlane>| out.extend_from_slice(&cache[offsets[i]..offsets[i + 1]]);
         let Ok(kt) = chain::backward(n, p.b_end, stage) else { continue };
         if (1..n).any(|i| !kt[i].hi.is_finite()) {
             break; // unbounded: reported below
         }
         for rho in RHOS {
             let Ok(b) = chain::track(&kt, p.b_start, rho, stage) else { continue };
-            if b.iter().all(|x| x.is_finite()) && p.evaluate(&b, weights, None).is_some() {
+            if b.iter().all(|x| x.is_finite()) && p.is_strictly_feasible(&b) {
                 return Ok(Start { b, upper: velocity_upper_bounds(p), margin: theta });
             }
         }

@@ -318,4 +318,14 @@ impl RobotModel for SerialRobot {
         self.path_dynamics_into(q, dq, ddq, out.m.as_mut_slice(), out.c.as_mut_slice(), out.g.as_mut_slice(), out.v.as_mut_slice())?;
         Ok(out)
     }
+
+    fn fill_path_dynamics(&self, q: &[f64], dq: &[f64], ddq: &[f64], out: &mut PathDynamics) -> Result<(), RobotError> {
+        let n = self.dof();
+        for v in [&mut out.m, &mut out.c, &mut out.g, &mut out.v] {
+            if v.len() != n {
+                *v = JointVector::zeros(n);
+            }
+        }
+        self.path_dynamics_into(q, dq, ddq, out.m.as_mut_slice(), out.c.as_mut_slice(), out.g.as_mut_slice(), out.v.as_mut_slice())
+    }
 }

@@ -102,6 +102,25 @@ fn axis_rotation(k: &Vector3<f64>, t: f64) -> Matrix3<f64> {
     Matrix3::identity() + kx * s + kx * kx * (1.0 - c)
 }
 
+/// `(R_i, p_i)` of joint `j` at the joint value `qi`.
+#[inline(always)]
+fn joint_transform(j: &FastJoint, qi: f64) -> (Matrix3<f64>, Vector3<f64>) {
+    let v = qi + j.offset;
+    if j.prismatic {
+        (j.rot_o, j.pos_o + j.rot_o * (j.axis * v))
+    } else if j.axis_is_z {
+        let (s, c) = v.sin_cos();
+        let c0 = j.rot_o.column(0);
+        let c1 = j.rot_o.column(1);
+        let mut r = j.rot_o;
+        r.set_column(0, &(c0 * c + c1 * s));
+        r.set_column(1, &(c1 * c - c0 * s));
+        (r, j.pos_o)
+    } else {
+        (j.rot_o * axis_rotation(&j.axis, v), j.pos_o)
+    }
+}
+
 impl Kin {
     /// Computes the joint transforms at `q` (length = dof ≤ MAX_DOF).
     #[inline]
@@ -111,23 +130,7 @@ impl Kin {
             pos: [Vector3::zeros(); MAX_DOF],
         };
         for (i, (j, &qi)) in fc.joints.iter().zip(q).enumerate() {
-            let v = qi + j.offset;
-            if j.prismatic {
-                k.rot[i] = j.rot_o;
-                k.pos[i] = j.pos_o + j.rot_o * (j.axis * v);
-            } else if j.axis_is_z {
-                let (s, c) = v.sin_cos();
-                let c0 = j.rot_o.column(0);
-                let c1 = j.rot_o.column(1);
-                let mut r = j.rot_o;
-                r.set_column(0, &(c0 * c + c1 * s));
-                r.set_column(1, &(c1 * c - c0 * s));
-                k.rot[i] = r;
-                k.pos[i] = j.pos_o;
-            } else {
-                k.rot[i] = j.rot_o * axis_rotation(&j.axis, v);
-                k.pos[i] = j.pos_o;
-            }
+            (k.rot[i], k.pos[i]) = joint_transform(j, qi);
         }
         k
     }
@@ -202,9 +205,15 @@ pub fn rnea(fc: &FastChain, q: &[f64], qd: &[f64], qdd: &[f64], gravity: bool, f
     rnea_kin(fc, &kin, qd, qdd, gravity, friction, tau);
 }
 
-/// The path coefficients of eq. 4.15–4.18 at one sample, sharing one set of
-/// joint transforms between three RNE passes:
+/// The path coefficients of eq. 4.15–4.18 at one sample:
 /// `m = M q'`, `c = M q'' + C(q, q') q'`, `g = G + F_c sgn(q')`, `v = F_v q'`.
+///
+/// One fused pass: the joint transforms are computed once and the three RNE
+/// recursions (m: q̇ = 0, q̈ = q'; c: q̇ = q', q̈ = q''; g: gravity only) run
+/// side by side in the same forward and backward sweeps, with the terms that
+/// vanish for a zero velocity (m, g) or a zero acceleration (g) left out —
+/// the same arithmetic as three [`rnea_kin`] calls minus additions of exact
+/// zeros. Lengths are the caller's duty (`dof()` each).
 #[allow(clippy::too_many_arguments)]
 pub fn path_coefficients(
     fc: &FastChain,
@@ -216,14 +225,191 @@ pub fn path_coefficients(
     g: &mut [f64],
     v: &mut [f64],
 ) {
+    // Fixed-size scratch sized to the chain (most arms have ≤ 8 joints).
+    match fc.dof() {
+        0..=4 => path_coefficients_kernel::<4>(fc, q, dq, ddq, m, c, g, v),
+        5..=6 => path_coefficients_kernel::<6>(fc, q, dq, ddq, m, c, g, v),
+        7..=8 => path_coefficients_kernel::<8>(fc, q, dq, ddq, m, c, g, v),
+        _ => path_coefficients_kernel::<MAX_DOF>(fc, q, dq, ddq, m, c, g, v),
+    }
+}
+
+/// Forces and moments of one RNE recursion at every body.
+#[derive(Clone, Copy)]
+struct Wrench {
+    f: Vector3<f64>,
+    n: Vector3<f64>,
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn path_coefficients_kernel<const D: usize>(
+    fc: &FastChain,
+    q: &[f64],
+    dq: &[f64],
+    ddq: &[f64],
+    m: &mut [f64],
+    c: &mut [f64],
+    g: &mut [f64],
+    v: &mut [f64],
+) {
     let n = fc.dof();
-    let kin = Kin::new(fc, q);
-    let zero = [0.0; MAX_DOF];
-    rnea_kin(fc, &kin, &zero[..n], dq, false, false, m);
-    rnea_kin(fc, &kin, dq, ddq, false, false, c);
-    rnea_kin(fc, &kin, &zero[..n], &zero[..n], true, false, g);
-    for (i, j) in fc.joints.iter().enumerate() {
-        g[i] += j.friction.coulomb * sgn(dq[i]);
+    debug_assert!(n <= D);
+    let zero = Vector3::zeros();
+    let mut rot = [Matrix3::zeros(); D];
+    let mut pos = [zero; D];
+    let w0 = Wrench { f: zero, n: zero };
+    let (mut wc, mut wm, mut wg) = ([w0; D], [w0; D], [w0; D]);
+    // c: full recursion with q̇ = q', q̈ = q'', no gravity.
+    let (mut wp, mut dwp, mut ap) = (zero, zero, zero);
+    // m: q̇ = 0 (ω = 0 everywhere), q̈ = q'.
+    let (mut dwm, mut am) = (zero, zero);
+    // g: q̇ = q̈ = 0 (ω = ω̇ = 0), base acceleration −g.
+    let mut ag = -fc.gravity_j0;
+    for (i, j) in fc.joints.iter().enumerate().take(n) {
+        let (r, p) = joint_transform(j, q[i]);
+        rot[i] = r;
+        pos[i] = p;
+        let rt = r.transpose();
+        let z = j.axis;
+        let (qd, qdd) = (dq[i], ddq[i]);
+        // c channel (as in rnea_kin).
+        let a_par = ap + dwp.cross(&p) + wp.cross(&wp.cross(&p));
+        let w_in = rt * wp;
+        let (wi, dwi, ai);
+        if j.prismatic {
+            wi = w_in;
+            dwi = rt * dwp;
+            ai = rt * a_par + wi.cross(&z) * (2.0 * qd) + z * qdd;
+        } else {
+            wi = w_in + z * qd;
+            dwi = rt * dwp + z * qdd + w_in.cross(&z) * qd;
+            ai = rt * a_par;
+        }
+        let ac = ai + dwi.cross(&j.com) + wi.cross(&wi.cross(&j.com));
+        let fi = ac * j.mass;
+        let ni = j.inertia * dwi + wi.cross(&(j.inertia * wi));
+        wc[i] = Wrench { f: fi, n: ni + j.com.cross(&fi) };
+        wp = wi;
+        dwp = dwi;
+        ap = ai;
+        // m channel: ω = 0.
+        let am_par = am + dwm.cross(&p);
+        let (dwmi, ami);
+        if j.prismatic {
+            dwmi = rt * dwm;
+            ami = rt * am_par + z * qd;
+        } else {
+            dwmi = rt * dwm + z * qd;
+            ami = rt * am_par;
+        }
+        let fmi = (ami + dwmi.cross(&j.com)) * j.mass;
+        wm[i] = Wrench { f: fmi, n: j.inertia * dwmi + j.com.cross(&fmi) };
+        dwm = dwmi;
+        am = ami;
+        // g channel: only the (gravity) acceleration propagates.
+        ag = rt * ag;
+        let fgi = ag * j.mass;
+        wg[i] = Wrench { f: fgi, n: j.com.cross(&fgi) };
+    }
+    // Backward: accumulate the three recursions from the tip.
+    let (mut cc, mut cm, mut cg) = (w0, w0, w0);
+    for i in (0..n).rev() {
+        if i + 1 < n {
+            let (r, p) = (&rot[i + 1], &pos[i + 1]);
+            for (w, child) in [(&mut wc[i], &cc), (&mut wm[i], &cm), (&mut wg[i], &cg)] {
+                let fr = r * child.f;
+                w.f += fr;
+                w.n += r * child.n + p.cross(&fr);
+            }
+        }
+        cc = wc[i];
+        cm = wm[i];
+        cg = wg[i];
+        let j = &fc.joints[i];
+        let along = |w: &Wrench| if j.prismatic { j.axis.dot(&w.f) } else { j.axis.dot(&w.n) };
+        m[i] = along(&cm) + j.rotor * dq[i];
+        c[i] = along(&cc) + j.rotor * ddq[i];
+        g[i] = along(&cg) + j.friction.coulomb * sgn(dq[i]);
         v[i] = j.friction.viscous * dq[i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chain with a prismatic joint, skewed revolute axes, offset COMs,
+    /// friction and rotors: every branch of the fused kernel.
+    const MIXED: &str = r#"<?xml version="1.0"?>
+<robot name="mixed">
+  <link name="base"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.1" rpy="0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="1"/><dynamics damping="0.3" friction="0.7"/></joint>
+  <link name="l1"><inertial><origin xyz="0.02 0.01 0.1" rpy="0 0 0"/><mass value="2.0"/>
+    <inertia ixx="0.03" ixy="0.001" ixz="0.0" iyy="0.02" iyz="0.002" izz="0.01"/></inertial></link>
+  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.05 0 0.2" rpy="0.3 -0.2 0.1"/><axis xyz="0.6 0 0.8"/>
+    <limit lower="-0.5" upper="0.5" effort="50" velocity="0.5"/><dynamics damping="1.5" friction="0.2"/></joint>
+  <link name="l2"><inertial><origin xyz="0.1 -0.02 0.03" rpy="0 0 0"/><mass value="1.5"/>
+    <inertia ixx="0.01" ixy="0.0" ixz="0.001" iyy="0.015" iyz="0.0" izz="0.012"/></inertial></link>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.2 0.01 0" rpy="-1.2 0.4 0.0"/><axis xyz="0.0 0.6 -0.8"/>
+    <limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
+  <link name="l3"><inertial><origin xyz="0.08 0.0 -0.01" rpy="0 0 0"/><mass value="0.9"/>
+    <inertia ixx="0.004" ixy="0.0" ixz="0.0" iyy="0.006" iyz="0.0" izz="0.005"/></inertial></link>
+  <joint name="j4" type="revolute"><parent link="l3"/><child link="l4"/>
+    <origin xyz="0.15 0 0" rpy="1.5707963267948966 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
+  <link name="l4"><inertial><origin xyz="0.0 0.03 0.02" rpy="0 0 0"/><mass value="0.4"/>
+    <inertia ixx="0.001" ixy="0.0" ixz="0.0" iyy="0.001" iyz="0.0" izz="0.002"/></inertial></link>
+</robot>"#;
+
+    /// The three-pass reference: m, c, g from separate RNE passes on shared transforms.
+    fn three_passes(fc: &FastChain, q: &[f64], dq: &[f64], ddq: &[f64]) -> [Vec<f64>; 4] {
+        let n = fc.dof();
+        let kin = Kin::new(fc, q);
+        let zero = vec![0.0; n];
+        let (mut m, mut c, mut g) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        rnea_kin(fc, &kin, &zero, dq, false, false, &mut m);
+        rnea_kin(fc, &kin, dq, ddq, false, false, &mut c);
+        rnea_kin(fc, &kin, &zero, &zero, true, false, &mut g);
+        let mut v = vec![0.0; n];
+        for (i, j) in fc.joints.iter().enumerate() {
+            g[i] += j.friction.coulomb * sgn(dq[i]);
+            v[i] = j.friction.viscous * dq[i];
+        }
+        [m, c, g, v]
+    }
+
+    #[test]
+    fn fused_path_coefficients_match_three_rne_passes() {
+        let mut chain = crate::urdf::parse_urdf(MIXED, "mixed.urdf", None).expect("urdf");
+        for (i, e) in chain.elements.iter_mut().enumerate() {
+            e.rotor_inertia = 0.01 * (i as f64 + 1.0);
+        }
+        let fc = FastChain::new(&chain);
+        assert_eq!(fc.dof(), 4);
+        assert!(fc.joints.iter().any(|j| j.prismatic) && fc.joints.iter().any(|j| !j.axis_is_z && !j.prismatic));
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for _ in 0..200 {
+            let q: Vec<f64> = (0..4).map(|_| 2.0 * rnd()).collect();
+            let dq: Vec<f64> = (0..4).map(|_| rnd()).collect();
+            let ddq: Vec<f64> = (0..4).map(|_| 3.0 * rnd()).collect();
+            let want = three_passes(&fc, &q, &dq, &ddq);
+            let mut got = [vec![0.0; 4], vec![0.0; 4], vec![0.0; 4], vec![0.0; 4]];
+            let [m, c, g, v] = &mut got;
+            path_coefficients(&fc, &q, &dq, &ddq, m, c, g, v);
+            for (w, o) in want.iter().zip(&got) {
+                for (a, b) in w.iter().zip(o) {
+                    assert!((a - b).abs() <= 1e-13 * (1.0 + a.abs()), "{w:?} vs {o:?}");
+                }
+            }
+        }
     }
 }
