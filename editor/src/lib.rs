@@ -10,6 +10,7 @@
 pub mod ar_view;
 pub mod assets;
 pub mod builtins;
+pub mod cfv_surface;
 pub mod cli;
 #[cfg(feature = "robot-serial")]
 pub mod cmd_robot;

@@ -1,9 +1,10 @@
 //! Renders any mode's [`Overlay`] — the mode never draws (DESIGN §3).
 //!
 //! Spheres and meshes become entities, rebuilt per item only when the item
-//! changes (a CFV of 10⁵ spheres is spawned once, not every frame; all of
-//! them share one mesh and one material so Bevy batches them); points and
-//! polylines are drawn with gizmos every frame.
+//! changes; a large sphere set (the CFV, up to 10⁵ spheres) becomes one mesh,
+//! the surface of the spheres' union ([`crate::cfv_surface`]), small ones one
+//! entity per sphere sharing a mesh and a material; points and polylines are
+//! drawn with gizmos every frame.
 
 use std::collections::HashMap;
 
@@ -12,6 +13,7 @@ use bevy::mesh::PrimitiveTopology;
 use bevy::prelude::*;
 use rpar_sdk::{Overlay, OverlayItem, Rgba, Shape};
 
+use crate::cfv_surface::{SURFACE_MIN_SPHERES, union_surface};
 use crate::frames;
 
 /// Renders the [`ActiveOverlay`].
@@ -100,6 +102,22 @@ fn sync_overlay_entities(
             continue;
         }
         let entities = match &item.shape {
+            Shape::Spheres { centres, radius } if centres.len() > SURFACE_MIN_SPHERES => match sphere_union_mesh(centres, *radius) {
+                Some(mesh) => vec![
+                    commands
+                        .spawn((
+                            Mesh3d(meshes.add(mesh)),
+                            MeshMaterial3d(materials.add(StandardMaterial { double_sided: true, cull_mode: None, ..material_for(item) })),
+                            Transform::default(),
+                            OverlayEntity { id: item.id.clone() },
+                        ))
+                        .id(),
+                ],
+                None => {
+                    warn!("overlay item {}: invalid spheres, not drawn", item.id);
+                    Vec::new()
+                }
+            },
             Shape::Spheres { centres, radius } if radius.is_finite() && *radius > 0.0 => {
                 let mesh = meshes.add(Sphere::new(*radius as f32).mesh().ico(1).unwrap_or_else(|_| Sphere::new(*radius as f32).into()));
                 let material = materials.add(material_for(item));
@@ -143,6 +161,24 @@ fn sync_overlay_entities(
         };
         spawned.items.insert(item.id.clone(), (item.clone(), entities));
     }
+}
+
+/// The surface of the union of the spheres (see [`crate::cfv_surface`]) as
+/// a smooth-shaded mesh in world coordinates.
+fn sphere_union_mesh(centres: &[nalgebra::Point3<f64>], radius: f64) -> Option<Mesh> {
+    let surface = union_surface(centres, radius, radius / 2.5)?;
+    if surface.triangles.is_empty() {
+        return None;
+    }
+    let positions: Vec<[f32; 3]> = surface.positions.iter().map(|p| frames::point(p).to_array()).collect();
+    let normals: Vec<[f32; 3]> = surface.normals.iter().map(|n| frames::vector(n).to_array()).collect();
+    let indices: Vec<u32> = surface.triangles.iter().flatten().copied().collect();
+    Some(
+        Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
+            .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions)
+            .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, normals)
+            .with_inserted_indices(bevy::mesh::Indices::U32(indices)),
+    )
 }
 
 /// A double-sided flat mesh in world coordinates; `None` for bad indices or no triangles.
@@ -227,7 +263,7 @@ mod tests {
         app.world_mut().resource_mut::<ActiveOverlay>().overlay.items =
             vec![spheres("cfv", 1000, 0.02), spheres("probe", 1, 0.03)];
         app.update();
-        assert_eq!(count(&mut app, "cfv"), 1000);
+        assert_eq!(count(&mut app, "cfv"), 1, "a large sphere set is one surface mesh");
         assert_eq!(count(&mut app, "probe"), 1);
         let first_cfv: Vec<Entity> = {
             let world = app.world_mut();

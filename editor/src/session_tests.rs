@@ -155,7 +155,7 @@ fn a_full_pick_and_place_session() {
     let mut h = Harness::new(&task_without_points(), "full");
     assert_eq!(h.step(), 2, "a task with start, goal and CFV but no points opens at 'create control points'");
     let cfv_before = h.item_len("cfv").expect("the task's CFV is shown");
-    assert_eq!(h.entities("cfv"), cfv_before, "one sphere entity per CFV sphere");
+    assert_eq!(h.entities("cfv"), 1, "the CFV is drawn as one surface");
 
     // Demonstrate more free space: back to the demonstration step, one stroke.
     h.press(KeyCode::PageUp);
@@ -170,7 +170,7 @@ fn a_full_pick_and_place_session() {
     h.press(KeyCode::PageDown);
     assert_eq!(h.step(), 2, "{:?}", h.last_error());
     assert_eq!(h.item_len("cfv"), Some(cfv_before + 17), "the stroke joined the CFV");
-    assert_eq!(h.entities("cfv"), cfv_before + 17);
+    assert_eq!(h.entities("cfv"), 1);
     assert_eq!(h.entities("demonstration"), 0);
 
     // Control points.
