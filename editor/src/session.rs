@@ -138,7 +138,17 @@ impl Plugin for SessionPlugin {
         }
         app.insert_resource(session)
             .insert_resource(PlanJobBuilder(Arc::new(build_plan_job)))
+            .add_systems(Startup, plan_opened_session)
             .add_systems(Update, (record_events, save_and_open, autosave).chain());
+    }
+}
+
+/// A task opened at start-up is planned at once.
+fn plan_opened_session(es: Res<EditorSession>, feedback: Option<ResMut<ModeFeedback>>) {
+    if es.session.is_some()
+        && let Some(mut f) = feedback
+    {
+        f.path_generation += 1;
     }
 }
 
