@@ -11,6 +11,7 @@ use bevy_egui::EguiPlugin;
 use rpar_sdk::{Registry, Selection};
 
 use crate::ar_view::ArViewPlugin;
+use crate::cues::CuesPlugin;
 use crate::interaction::{InteractionPlugin, TrackerPolling};
 use crate::overlay_view::OverlayViewPlugin;
 use crate::panels::PanelsPlugin;
@@ -63,7 +64,7 @@ pub fn run(registry: Arc<Registry>, selection: Selection, options: EditOptions) 
         task: options.task.clone(),
         autosave_dir: options.autosave_dir.clone().unwrap_or_else(rpar_pipeline::session::autosave_dir),
     })
-    .add_plugins((ViewportPlugin, ArViewPlugin, RobotViewPlugin, OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin));
+    .add_plugins((ViewportPlugin, ArViewPlugin, RobotViewPlugin, OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin, CuesPlugin));
     if options.hide_panels {
         // egui still runs its pass (its textures must be consumed), empty.
         app.add_systems(bevy_egui::EguiPrimaryContextPass, empty_egui_pass);

@@ -12,6 +12,7 @@ pub mod assets;
 pub mod builtins;
 pub mod cfv_surface;
 pub mod cli;
+pub mod cues;
 #[cfg(feature = "robot-serial")]
 pub mod cmd_robot;
 #[cfg(feature = "tracker-markercube")]

@@ -3,8 +3,8 @@
 //! Spheres and meshes become entities, rebuilt per item only when the item
 //! changes; a large sphere set (the CFV, up to 10⁵ spheres) becomes one mesh,
 //! the surface of the spheres' union ([`crate::cfv_surface`]), small ones one
-//! entity per sphere sharing a mesh and a material; points and polylines are
-//! drawn with gizmos every frame.
+//! entity per sphere sharing a mesh and a material, points one small sphere
+//! entity each; polylines are drawn with gizmos every frame.
 
 use std::collections::HashMap;
 
@@ -156,6 +156,25 @@ fn sync_overlay_entities(
                     Vec::new()
                 }
             },
+            // Points (control points, start and goal, the selection) are
+            // entities too: small opaque spheres sharing one mesh.
+            Shape::Points(points) => {
+                let r = if item.highlight { 0.012 } else { 0.008 };
+                let mesh = meshes.add(Sphere::new(r).mesh().ico(2).unwrap_or_else(|_| Sphere::new(r).into()));
+                let mut m = material_for(item);
+                m.base_color = m.base_color.with_alpha(1.0);
+                m.alpha_mode = AlphaMode::Opaque;
+                let material = materials.add(m);
+                points
+                    .iter()
+                    .filter(|c| c.iter().all(|v| v.is_finite()))
+                    .map(|c| {
+                        commands
+                            .spawn((Mesh3d(mesh.clone()), MeshMaterial3d(material.clone()), Transform::from_translation(frames::point(c)), OverlayEntity { id: item.id.clone() }))
+                            .id()
+                    })
+                    .collect()
+            }
             // Drawn by gizmos; nothing to spawn.
             _ => Vec::new(),
         };
@@ -209,10 +228,10 @@ fn draw_overlay_lines(mut gizmos: Gizmos, overlay: Res<ActiveOverlay>) {
             Shape::Polyline(points) => {
                 gizmos.linestrip(points.iter().map(frames::point), c);
             }
-            Shape::Points(points) => {
-                let r = if item.highlight { 0.012 } else { 0.008 };
+            // Highlighted points get a ring on top of their sphere entity.
+            Shape::Points(points) if item.highlight => {
                 for p in points {
-                    gizmos.sphere(Isometry3d::from_translation(frames::point(p)), r, c);
+                    gizmos.sphere(Isometry3d::from_translation(frames::point(p)), 0.016, c);
                 }
             }
             _ => {}

@@ -57,7 +57,7 @@ fn workflow_panel(
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     egui::Window::new("Workflow")
-        .default_pos([12.0, 240.0])
+        .default_pos([12.0, 44.0])
         .resizable(false)
         .show(ctx, |ui| {
             match &providers.mode {
@@ -105,6 +105,7 @@ fn plugin_panel(
     let ctx = contexts.ctx_mut()?;
     egui::Window::new("Plugins")
         .default_pos([12.0, 12.0])
+        .default_open(false)
         .resizable(false)
         .show(ctx, |ui| {
             egui::Grid::new("providers").striped(true).show(ui, |ui| {

@@ -181,6 +181,7 @@ fn a_full_pick_and_place_session() {
         assert!(h.last_error().is_none(), "{:?}", h.last_error());
     }
     assert_eq!(h.item_len("control-points"), Some(6));
+    assert_eq!(h.entities("control-points"), 6, "one entity per control point");
     assert_eq!(h.app.world().resource::<ModeFeedback>().path_generation, generation0 + 6);
     let placed = h.request_points();
     assert_eq!(placed.len(), 8);
@@ -193,6 +194,7 @@ fn a_full_pick_and_place_session() {
     assert_eq!(h.item_len("selection"), Some(1), "the nearest point is highlighted");
     h.press(KeyCode::Delete);
     assert_eq!(h.item_len("control-points"), Some(5), "{:?}", h.last_error());
+    assert_eq!(h.entities("control-points"), 5);
     h.move_to(mm(x, y, z));
     h.press(KeyCode::Insert);
     assert_eq!(h.item_len("control-points"), Some(6), "{:?}", h.last_error());

@@ -9,6 +9,22 @@ use crate::frame::Pose;
 use crate::joint::{JointVector, check_joint_slice};
 use crate::limits::Limits;
 
+/// The fan-shaped region a TCP reaches at one height (§3.3.5, Fig. 3.7):
+/// radii from the base axis and the base joint's angular range.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorkspaceFan {
+    /// Height in B (m).
+    pub z: f64,
+    /// Smallest horizontal distance from the base axis (m).
+    pub r_min: f64,
+    /// Largest (m).
+    pub r_max: f64,
+    /// Lower end of the angular range (rad, about z of B).
+    pub angle_min: f64,
+    /// Upper end (rad).
+    pub angle_max: f64,
+}
+
 /// Which terms an inverse-dynamics evaluation includes, so that the mass
 /// matrix, the bias terms and the path coefficients of the optimiser can all
 /// be read off the same recursive Newton–Euler pass.
@@ -224,6 +240,12 @@ pub trait RobotModel: Send + Sync {
     /// Program exporters this robot provides (ACL, URScript, …).
     fn exporters(&self) -> Vec<Box<dyn Exporter>> {
         Vec::new()
+    }
+
+    /// The region the tool centre point reaches at height `z` of B
+    /// (§3.3.5, Fig. 3.7), for the editor's workspace cue. Default: unknown.
+    fn workspace_fan(&self, _z: f64) -> Option<WorkspaceFan> {
+        None
     }
 
     /// The full inverse dynamics τ = M q̈ + C q̇ + G + friction.

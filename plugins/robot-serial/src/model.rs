@@ -278,6 +278,11 @@ impl RobotModel for SerialRobot {
         self.chain.geometry.clone()
     }
 
+    fn workspace_fan(&self, z: f64) -> Option<rpar_sdk::robot::WorkspaceFan> {
+        SerialRobot::workspace_fan(self, z)
+            .map(|f| rpar_sdk::robot::WorkspaceFan { z: f.z, r_min: f.r_min, r_max: f.r_max, angle_min: f.angle_min, angle_max: f.angle_max })
+    }
+
     fn exporters(&self) -> Vec<Box<dyn rpar_sdk::Exporter>> {
         let kinds: Vec<_> = self.chain.elements.iter().map(|e| e.kind).collect();
         crate::export::exporters_for(&kinds, self.acl_params())
