@@ -41,7 +41,7 @@ fmt:
 
 # A screenshot of the editor window, for the docs.
 screenshot: build
-	$(XVFB) $(CARGO_TARGET_DIR)/debug/rpar edit --screenshot docs/img/editor.png
+	$(XVFB) $(CARGO_TARGET_DIR)/debug/rpar edit --screenshot-frame 90 --screenshot docs/img/editor.png
 
 # libFuzzer on the robot.ron and URDF parsers, 60 s each (stable toolchain).
 fuzz:

@@ -336,9 +336,11 @@ fn drive_mode(
             tip: tip.clone(),
             action,
         };
+        // Motion is part of the session only while the mode takes it as
+        // input (a stroke being recorded), and only if it changed something.
+        let motion_counts = action.is_some() || mode.motion_is_input();
         let response = mode.handle(&event, &ctx);
-        // Motion that changed nothing is not part of the session.
-        if matches!(&response, Ok(r) if action.is_some() || *r != ModeResponse::Unchanged) {
+        if motion_counts && matches!(&response, Ok(r) if action.is_some() || *r != ModeResponse::Unchanged) {
             accepted.0.push(event.clone());
         }
         match response {

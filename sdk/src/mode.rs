@@ -319,6 +319,14 @@ pub trait InteractionMode: Send {
     fn snapshot(&self) -> Option<Box<dyn InteractionMode>> {
         None
     }
+
+    /// Whether probe motion without an action changes the mode's state now
+    /// (e.g. while a stroke is being recorded), so a host must keep such
+    /// events in a session to replay it; motion that only moves a
+    /// highlight need not be kept. Default: `true` (keep every change).
+    fn motion_is_input(&self) -> bool {
+        true
+    }
 }
 
 /// A path a mode supplies itself (see [`InteractionMode::own_path`]).

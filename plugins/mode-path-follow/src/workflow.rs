@@ -647,6 +647,10 @@ impl InteractionMode for PathFollowMode {
         Some(Box::new(self.clone()))
     }
 
+    fn motion_is_input(&self) -> bool {
+        self.recording || self.sweeping
+    }
+
     fn steps(&self) -> Vec<StepInfo> {
         Step::ALL.iter().map(|s| s.info()).collect()
     }

@@ -458,6 +458,10 @@ impl InteractionMode for PickPlaceMode {
         Some(Box::new(self.clone()))
     }
 
+    fn motion_is_input(&self) -> bool {
+        self.stroke.is_some()
+    }
+
     fn steps(&self) -> Vec<StepInfo> {
         STEPS.iter().map(|(id, title, hint)| StepInfo { id: (*id).into(), title: (*title).into(), hint: (*hint).into() }).collect()
     }
