@@ -6,39 +6,12 @@
 //! GPU, is not part of the figure; planning runs on the async compute pool
 //! and is not part of it either — that is the point of running it there.
 
-use std::sync::{Arc, Mutex};
-
-use bevy::prelude::*;
 use criterion::{Criterion, criterion_group, criterion_main};
-use nalgebra::{Isometry3, Point3, UnitQuaternion};
-use rpar_editor::interaction::{InteractionPlugin, PendingActions};
-use rpar_editor::overlay_view::{ActiveOverlay, OverlayViewPlugin};
-use rpar_editor::plan_view::PlanViewPlugin;
-use rpar_editor::providers::ProvidersPlugin;
-use rpar_editor::replan::ReplanPlugin;
-use rpar_editor::robot_view::{LinkHighlight, RobotConfiguration};
-use rpar_editor::session::SessionPlugin;
-use rpar_sdk::prelude::*;
-use rpar_sdk::registry::TrackerKind;
-use rpar_sdk::{ProbeAction, Selection, Shape, TrackerError, TrackerStatus};
-
-#[derive(Clone, Default)]
-struct ScriptedProbe(Arc<Mutex<Point3<f64>>>);
-
-impl Tracker for ScriptedProbe {
-    fn poll(&mut self, now: f64) -> Result<Option<TrackedPose>, TrackerError> {
-        let p = *self.0.lock().unwrap();
-        Ok(Some(TrackedPose {
-            stamp: now,
-            tip: Pose::new(Frame::Base, Frame::Tip, Isometry3::from_parts(p.coords.into(), UnitQuaternion::identity())),
-            confidence: 1.0,
-            stale: false,
-        }))
-    }
-    fn status(&self) -> TrackerStatus {
-        TrackerStatus::Tracking
-    }
-}
+use nalgebra::Point3;
+use rpar_editor::headless::headless_session_app;
+use rpar_editor::interaction::PendingActions;
+use rpar_editor::overlay_view::ActiveOverlay;
+use rpar_sdk::{ProbeAction, Shape};
 
 /// Case study I with its CFV replaced by ≈ 10⁵ spheres filling the same
 /// region (a 2.5 mm lattice over the columns and the arc, 12 radii 5 mm apart).
@@ -78,28 +51,7 @@ fn frame_budget(c: &mut Criterion) {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("dense.ron");
     std::fs::write(&path, task).unwrap();
-    let probe = ScriptedProbe::default();
-    let mut registry = rpar_editor::builtins::builtin_registry(&rpar_editor::assets::assets_root());
-    let shared = probe.clone();
-    registry
-        .register::<TrackerKind>(ProviderInfo::builtin("tracker/scripted", "bench", "0", "bench probe").unwrap(), move |_: &ProviderConfig| {
-            Ok(Box::new(shared.clone()) as Box<dyn Tracker>)
-        })
-        .unwrap();
-    let registry = Arc::new(registry);
-    let selection = Selection::default().select("tracker/scripted", ProviderConfig::default()).unwrap();
-    let mut app = App::new();
-    app.add_plugins(MinimalPlugins)
-        .init_resource::<Assets<Mesh>>()
-        .init_resource::<Assets<StandardMaterial>>()
-        .init_resource::<ButtonInput<KeyCode>>()
-        .add_plugins(ProvidersPlugin { registry: registry.clone(), selection })
-        .add_plugins(SessionPlugin { registry, task: Some(path), autosave_dir: dir.join("autosave") })
-        .add_plugins((OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin))
-        .init_resource::<RobotConfiguration>()
-        .init_resource::<LinkHighlight>();
-    app.update();
-    app.update();
+    let (mut app, probe) = headless_session_app(&path, &dir.join("autosave")).unwrap();
     if let Some(f) = &app.world().resource::<rpar_editor::session::EditorSession>().load_failure {
         panic!("the dense task does not open: {}", f.message);
     }
@@ -123,7 +75,7 @@ fn frame_budget(c: &mut Criterion) {
         b.iter(|| {
             k += 1;
             let dz = 0.005 * ((k % 20) as f64 / 10.0 - 1.0);
-            *probe.0.lock().unwrap() = base + nalgebra::Vector3::new(0.0, 0.0, dz);
+            probe.set(Some(base + nalgebra::Vector3::new(0.0, 0.0, dz)));
             app.world_mut().resource_mut::<PendingActions>().0.push(ProbeAction::Primary);
             app.update();
         })

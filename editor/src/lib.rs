@@ -23,6 +23,7 @@ pub mod cmd_plan;
 pub mod cmd_topp;
 pub mod edit;
 pub mod frames;
+pub mod headless;
 pub mod interaction;
 pub mod overlay_view;
 pub mod panels;

@@ -3,41 +3,20 @@
 //! control points, delete and insert one, plan, simulate, export, save —
 //! asserting the entities, states and files at each step.
 
-use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use bevy::prelude::*;
-use nalgebra::{Isometry3, Point3, UnitQuaternion};
+use nalgebra::Point3;
 use rpar_pipeline::session::Session;
-use rpar_sdk::prelude::*;
-use rpar_sdk::registry::TrackerKind;
-use rpar_sdk::{Selection, Shape, TrackerError, TrackerStatus};
+use rpar_sdk::Shape;
 
-use crate::interaction::{InteractionPlugin, ModeFeedback, WorkflowStep};
-use crate::overlay_view::{ActiveOverlay, OverlayEntity, OverlayViewPlugin};
-use crate::plan_view::{PlanViewPlugin, Playback};
-use crate::providers::ProvidersPlugin;
-use crate::replan::{PlanState, ReplanPlugin};
+use crate::headless::ScriptedProbe;
+use crate::interaction::{ModeFeedback, WorkflowStep};
+use crate::overlay_view::{ActiveOverlay, OverlayEntity};
+use crate::plan_view::Playback;
+use crate::replan::PlanState;
 use crate::robot_view::{LinkHighlight, RobotConfiguration};
-use crate::session::{EditorSession, SessionPlugin};
-
-/// A probe the test moves: the tip pose in B is whatever the test set last.
-#[derive(Clone, Default)]
-struct ScriptedProbe(Arc<Mutex<Option<Point3<f64>>>>);
-
-impl Tracker for ScriptedProbe {
-    fn poll(&mut self, now: f64) -> Result<Option<TrackedPose>, TrackerError> {
-        Ok(self.0.lock().unwrap().map(|p| TrackedPose {
-            stamp: now,
-            tip: Pose::new(Frame::Base, Frame::Tip, Isometry3::from_parts(p.coords.into(), UnitQuaternion::identity())),
-            confidence: 1.0,
-            stale: false,
-        }))
-    }
-    fn status(&self) -> TrackerStatus {
-        TrackerStatus::Tracking
-    }
-}
+use crate::session::EditorSession;
 
 fn mm(x: f64, y: f64, z: f64) -> Point3<f64> {
     Point3::new(x * 1e-3, y * 1e-3, z * 1e-3)
@@ -56,34 +35,13 @@ impl Harness {
         std::fs::create_dir_all(&dir).unwrap();
         let task = dir.join("task.ron");
         std::fs::write(&task, task_text).unwrap();
-        let probe = ScriptedProbe::default();
-        let mut registry = crate::builtins::builtin_registry(&crate::assets::assets_root());
-        let shared = probe.clone();
-        registry
-            .register::<TrackerKind>(ProviderInfo::builtin("tracker/scripted", "tests", "0", "test probe").unwrap(), move |_: &ProviderConfig| {
-                Ok(Box::new(shared.clone()) as Box<dyn Tracker>)
-            })
-            .unwrap();
-        let registry = Arc::new(registry);
-        let selection = Selection::default().select("tracker/scripted", ProviderConfig::default()).unwrap();
-        let mut app = App::new();
-        app.add_plugins(MinimalPlugins)
-            .init_resource::<Assets<Mesh>>()
-            .init_resource::<Assets<StandardMaterial>>()
-            .init_resource::<ButtonInput<KeyCode>>()
-            .add_plugins(ProvidersPlugin { registry: registry.clone(), selection })
-            .add_plugins(SessionPlugin { registry, task: Some(task), autosave_dir: dir.join("autosave") })
-            .add_plugins((OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin))
-            .init_resource::<RobotConfiguration>()
-            .init_resource::<LinkHighlight>();
-        app.update();
-        app.update(); // the mode's step becomes the state on the next frame
+        let (app, probe) = crate::headless::headless_session_app(&task, &dir.join("autosave")).unwrap();
         assert!(app.world().resource::<EditorSession>().load_failure.is_none(), "{:?}", app.world().resource::<EditorSession>().load_failure);
         Self { app, probe, dir }
     }
 
     fn move_to(&mut self, p: Point3<f64>) {
-        *self.probe.0.lock().unwrap() = Some(p);
+        self.probe.set(Some(p));
         self.app.update();
     }
 

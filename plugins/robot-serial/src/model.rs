@@ -280,7 +280,6 @@ impl RobotModel for SerialRobot {
 
     fn workspace_fan(&self, z: f64) -> Option<rpar_sdk::robot::WorkspaceFan> {
         SerialRobot::workspace_fan(self, z)
-            .map(|f| rpar_sdk::robot::WorkspaceFan { z: f.z, r_min: f.r_min, r_max: f.r_max, angle_min: f.angle_min, angle_max: f.angle_max })
     }
 
     fn exporters(&self) -> Vec<Box<dyn rpar_sdk::Exporter>> {

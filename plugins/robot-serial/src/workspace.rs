@@ -11,27 +11,15 @@
 //! (`samples` per joint; 361 ≈ 0.5° gives sub-millimetre radii for the Scorbot).
 
 use nalgebra::Vector3;
-use serde::{Deserialize, Serialize};
 
 use crate::chain::Chain;
 use crate::kinematics::motion_tf;
 use crate::tf::Tf;
 
-/// The fan-shaped region reachable at one height.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct WorkspaceFan {
-    /// Height in B (m).
-    pub z: f64,
-    /// Smallest horizontal distance of a reachable TCP from the base axis (m).
-    pub r_min: f64,
-    /// Largest (m).
-    pub r_max: f64,
-    /// Base-joint angular range (rad) — the fan's angle; the TCP azimuth is
-    /// this plus `atan2(kδ, r)` for the lateral offset δ.
-    pub angle_min: f64,
-    /// Upper end of the angular range (rad).
-    pub angle_max: f64,
-}
+/// The fan-shaped region reachable at one height (the SDK's type; the
+/// angular range is the base joint's — the TCP azimuth adds
+/// `atan2(kδ, r)` for the lateral offset δ).
+pub use rpar_sdk::robot::WorkspaceFan;
 
 /// Computes the fan at height `z` for a [`crate::ik::FiveDofArm`] chain with
 /// the base frame upright (`T_B_0` a pure z translation/rotation). `None` if

@@ -3,26 +3,10 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rpar_sdk::{Frame, Pose, TrackedPose, Tracker, TrackerError, TrackerStatus};
 
-/// One batch of user input since the last [`VirtualProbe::apply`], as plain data.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct InputDelta {
-    /// Mouse motion (px) `[dx right, dy down]`.
-    pub mouse_px: [f64; 2],
-    /// Wheel steps (positive: away from the viewer, i.e. −x of B).
-    pub wheel: f64,
-    /// Mouse motion moves the tip in the view plane (e.g. left button held).
-    pub drag_translate: bool,
-    /// Mouse motion turns the probe (e.g. right button held).
-    pub drag_rotate: bool,
-    /// Held keys as axes in [−1, 1]: `[x, y, z]` translation (e.g. W/S, A/D, Q/E).
-    pub keys_move: [f64; 3],
-    /// Held keys as axes in [−1, 1]: `[roll, pitch, yaw]` rotation.
-    pub keys_turn: [f64; 3],
-    /// Time the keys were held (s).
-    pub dt: f64,
-    /// Put the probe back to its start pose.
-    pub reset: bool,
-}
+/// One batch of user input since the last [`VirtualProbe::apply`], as
+/// plain data: the SDK's host-input type (wheel positive: −x of B, keys
+/// W/S, A/D, Q/E in the editor).
+pub use rpar_sdk::ManualInput as InputDelta;
 
 /// A probe moved by [`InputDelta`]s; its pose is in the base frame B.
 #[derive(Clone, Debug)]
@@ -97,24 +81,9 @@ impl VirtualProbe {
     }
 }
 
-impl From<&rpar_sdk::ManualInput> for InputDelta {
-    fn from(i: &rpar_sdk::ManualInput) -> Self {
-        Self {
-            mouse_px: i.mouse_px,
-            wheel: i.wheel,
-            drag_translate: i.drag_translate,
-            drag_rotate: i.drag_rotate,
-            keys_move: i.keys_move,
-            keys_turn: i.keys_turn,
-            dt: i.dt,
-            reset: i.reset,
-        }
-    }
-}
-
 impl Tracker for VirtualProbe {
     fn manual_input(&mut self, input: &rpar_sdk::ManualInput) -> bool {
-        self.apply(&InputDelta::from(input));
+        self.apply(input);
         true
     }
 

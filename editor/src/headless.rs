@@ -1,0 +1,76 @@
+//! A headless editor session (MinimalPlugins, no window): the providers,
+//! the session, the interaction, the background re-plan and the views'
+//! state, with a probe the caller moves. For tests, benchmarks and scripts.
+
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+
+use bevy::prelude::*;
+use nalgebra::{Isometry3, Point3, UnitQuaternion};
+use rpar_sdk::prelude::*;
+use rpar_sdk::registry::TrackerKind;
+use rpar_sdk::{RegistryError, Selection, TrackerError, TrackerStatus};
+
+use crate::interaction::InteractionPlugin;
+use crate::overlay_view::OverlayViewPlugin;
+use crate::plan_view::PlanViewPlugin;
+use crate::providers::ProvidersPlugin;
+use crate::replan::ReplanPlugin;
+use crate::robot_view::{LinkHighlight, RobotConfiguration};
+use crate::session::SessionPlugin;
+
+/// The provider id of [`ScriptedProbe`].
+pub const SCRIPTED_PROBE_ID: &str = "tracker/scripted";
+
+/// A probe whose tip (in B, identity orientation) is whatever was set last;
+/// `None`: not seen.
+#[derive(Clone, Default)]
+pub struct ScriptedProbe(pub Arc<Mutex<Option<Point3<f64>>>>);
+
+impl ScriptedProbe {
+    /// Puts the tip at `p`.
+    pub fn set(&self, p: Option<Point3<f64>>) {
+        *self.0.lock().unwrap_or_else(|e| e.into_inner()) = p;
+    }
+}
+
+impl Tracker for ScriptedProbe {
+    fn poll(&mut self, now: f64) -> Result<Option<TrackedPose>, TrackerError> {
+        Ok(self.0.lock().unwrap_or_else(|e| e.into_inner()).map(|p| TrackedPose {
+            stamp: now,
+            tip: Pose::new(Frame::Base, Frame::Tip, Isometry3::from_parts(p.coords.into(), UnitQuaternion::identity())),
+            confidence: 1.0,
+            stale: false,
+        }))
+    }
+    fn status(&self) -> TrackerStatus {
+        TrackerStatus::Tracking
+    }
+}
+
+/// An app with the built-in providers plus [`ScriptedProbe`] as tracker,
+/// `task` opened, autosaves in `autosave_dir`, updated twice (the mode's
+/// step is the workflow state from then on).
+pub fn headless_session_app(task: &Path, autosave_dir: &Path) -> Result<(App, ScriptedProbe), RegistryError> {
+    let probe = ScriptedProbe::default();
+    let mut registry = crate::builtins::builtin_registry(&crate::assets::assets_root());
+    let shared = probe.clone();
+    registry.register::<TrackerKind>(ProviderInfo::builtin(SCRIPTED_PROBE_ID, "rpar-editor", env!("CARGO_PKG_VERSION"), "a probe moved by the caller")?, move |_: &ProviderConfig| {
+        Ok(Box::new(shared.clone()) as Box<dyn Tracker>)
+    })?;
+    let registry = Arc::new(registry);
+    let selection = Selection::default().select(SCRIPTED_PROBE_ID, ProviderConfig::default())?;
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins)
+        .init_resource::<Assets<Mesh>>()
+        .init_resource::<Assets<StandardMaterial>>()
+        .init_resource::<ButtonInput<KeyCode>>()
+        .add_plugins(ProvidersPlugin { registry: registry.clone(), selection })
+        .add_plugins(SessionPlugin { registry, task: Some(task.to_owned()), autosave_dir: autosave_dir.to_owned() })
+        .add_plugins((OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin))
+        .init_resource::<RobotConfiguration>()
+        .init_resource::<LinkHighlight>();
+    app.update();
+    app.update();
+    Ok((app, probe))
+}
