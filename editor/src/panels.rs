@@ -39,6 +39,7 @@ fn help_overlay(mut contexts: EguiContexts, help: Res<HelpVisible>) -> Result {
         ui.label("F1: show/hide this help");
         ui.label("Left drag: orbit, right/middle drag: pan, wheel: zoom");
         ui.label("V: AR camera view / orbit view");
+        ui.label("T: simulated trace whole / growing with the playback (Fig. 4.10)");
         ui.label("Virtual probe: W/S A/D Q/E move along x, y, z of B; Shift + left drag moves, Shift + right drag turns, Shift + wheel: depth");
         ui.label("Ctrl+S: save the session");
         for (_, _, _, text) in KEY_BINDINGS {

@@ -22,6 +22,8 @@ impl Plugin for PlanViewPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<Playback>()
             .init_resource::<ProbeFollow>()
+            .init_resource::<TraceRendering>()
+            .add_systems(Update, toggle_trace_rendering)
             .add_systems(Update, (advance_playback, drive_robot).chain());
         if app.is_plugin_added::<bevy::gizmos::GizmoPlugin>() {
             app.add_systems(Update, draw_plan);
@@ -54,6 +56,27 @@ impl Playback {
         self.active = true;
         self.playing = true;
         self.time = 0.0;
+    }
+}
+
+/// How the simulated trace is drawn (§4.5.1, Fig. 4.10): all of it in the
+/// scene, or growing behind the end-effector as the playback runs. `T`
+/// toggles.
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TraceRendering {
+    /// The whole simulated trace (Fig. 4.10(a)).
+    #[default]
+    Whole,
+    /// Up to the playback time (Fig. 4.10(b)).
+    Gradual,
+}
+
+fn toggle_trace_rendering(keys: Option<Res<ButtonInput<KeyCode>>>, mut mode: ResMut<TraceRendering>) {
+    if keys.is_some_and(|k| k.just_pressed(KeyCode::KeyT)) {
+        *mode = match *mode {
+            TraceRendering::Whole => TraceRendering::Gradual,
+            TraceRendering::Gradual => TraceRendering::Whole,
+        };
     }
 }
 
@@ -183,16 +206,17 @@ pub fn follow_probe(robot: &dyn RobotModel, tip: &Point3<f64>, config: &mut Robo
     }
 }
 
-fn ee_trace(robot: &dyn RobotModel, rows: &rpar_sdk::JointTable, max_points: usize) -> Vec<Vec3> {
-    let stride = (rows.rows() / max_points.max(1)).max(1);
-    (0..rows.rows())
+fn ee_trace(robot: &dyn RobotModel, rows: &rpar_sdk::JointTable, upto: usize, max_points: usize) -> Vec<Vec3> {
+    let n = rows.rows().min(upto);
+    let stride = (n / max_points.max(1)).max(1);
+    (0..n)
         .step_by(stride)
         .filter_map(|i| robot.fk(rows.row(i)).ok())
         .map(|p| frames::vector(&p.end_effector.translation.vector))
         .collect()
 }
 
-fn draw_plan(mut gizmos: Gizmos, providers: Res<Providers>, state: Res<PlanState>) {
+fn draw_plan(mut gizmos: Gizmos, providers: Res<Providers>, state: Res<PlanState>, playback: Res<Playback>, rendering: Res<TraceRendering>) {
     // A result for an older request is drawn grey: never as current.
     if state.current.is_none()
         && let Some((_, Ok(old))) = &state.previous
@@ -218,10 +242,14 @@ fn draw_plan(mut gizmos: Gizmos, providers: Res<Providers>, state: Res<PlanState
         return;
     };
     if let Some(traj) = outcome.trajectory() {
-        gizmos.linestrip(ee_trace(robot.as_ref(), &traj.q, 400), css::AQUA);
+        gizmos.linestrip(ee_trace(robot.as_ref(), &traj.q, usize::MAX, 400), css::AQUA);
     }
     if let Some(sim) = outcome.simulation() {
-        gizmos.linestrip(ee_trace(robot.as_ref(), &sim.q, 400), css::FUCHSIA);
+        let upto = match *rendering {
+            TraceRendering::Gradual if playback.active => sim_step(sim, playback.time) + 1,
+            _ => usize::MAX,
+        };
+        gizmos.linestrip(ee_trace(robot.as_ref(), &sim.q, upto, 400), css::FUCHSIA);
     }
 }
 
