@@ -6,6 +6,8 @@
 //! GPU, is not part of the figure; planning runs on the async compute pool
 //! and is not part of it either — that is the point of running it there.
 
+#![allow(clippy::unwrap_used)]
+
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Point3;
 use rpar_editor::headless::headless_session_app;

@@ -10,7 +10,7 @@ use rpar_sdk::{Registry, RparPlugin};
 
 /// The built-in plugins of this build, in registration order (the first
 /// provider of a kind is its default). Robot presets are read from `assets_root`.
-#[allow(unused_variables, unused_mut)] // with no built-in features nothing uses them
+#[allow(unused_variables, unused_mut, clippy::vec_init_then_push)] // the pushes are feature-gated; with none nothing uses them
 pub fn builtin_plugins(assets_root: &Path) -> Vec<Box<dyn RparPlugin>> {
     let mut plugins: Vec<Box<dyn RparPlugin>> = Vec::new();
     // The virtual probe first: it is the default tracker when no camera is configured.

@@ -98,17 +98,20 @@ struct ScreenshotRequest {
 /// Frames to wait for the asynchronous read-back before giving up.
 const SCREENSHOT_TIMEOUT_FRAMES: u32 = 600;
 
+/// What decides whether the first camera image is still to come.
+type CameraState<'w> = (
+    Res<'w, crate::providers::Providers>,
+    Res<'w, crate::interaction::ProbeState>,
+    Res<'w, crate::interaction::TrackerFeed>,
+    Res<'w, crate::viewport::ViewMode>,
+);
+
 fn take_screenshot(
     mut commands: Commands,
     frames: Res<FrameCount>,
     mut request: ResMut<ScreenshotRequest>,
     mut exit: MessageWriter<AppExit>,
-    camera: Option<(
-        Res<crate::providers::Providers>,
-        Res<crate::interaction::ProbeState>,
-        Res<crate::interaction::TrackerFeed>,
-        Res<crate::viewport::ViewMode>,
-    )>,
+    camera: Option<CameraState>,
 ) {
     // A camera tracker's first image may take a few frames: wait for it
     // (bounded by the timeout below) so the picture shows the AR view.

@@ -122,7 +122,7 @@ fn advance_playback(time: Res<Time>, state: Res<PlanState>, mut playback: ResMut
 /// q at `t` on a table sampled every `period` (linear between samples).
 fn sample_table(rows: &rpar_sdk::JointTable, period: f64, t: f64) -> Option<Vec<f64>> {
     let n = rows.rows();
-    if n == 0 || !(period > 0.0) {
+    if n == 0 || period.is_nan() || period <= 0.0 {
         return None;
     }
     let x = (t / period).clamp(0.0, (n - 1) as f64);

@@ -60,7 +60,10 @@ pub type PlanJob = Box<dyn FnOnce() -> Result<PlanOutcome, String> + Send>;
 /// Builds the job for the current session state; `None` when there is
 /// nothing to plan yet. Set by whatever knows how to plan (the pipeline).
 #[derive(Resource, Clone)]
-pub struct PlanJobBuilder(pub Arc<dyn Fn(&World) -> Option<PlanJob> + Send + Sync>);
+pub struct PlanJobBuilder(pub Arc<BuildPlanJob>);
+
+/// What a [`PlanJobBuilder`] calls.
+pub type BuildPlanJob = dyn Fn(&World) -> Option<PlanJob> + Send + Sync;
 
 /// The published plan state.
 #[derive(Resource, Default)]

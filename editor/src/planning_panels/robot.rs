@@ -323,7 +323,8 @@ mod tests {
     fn invalid_values_are_errors_not_panics() {
         let ok = preset();
         assert!(validate_description(&ok).is_ok());
-        let broken: [(&str, fn(&mut DhRobotFile)); 6] = [
+        type Breakage = (&'static str, fn(&mut DhRobotFile));
+        let broken: [Breakage; 6] = [
             ("mass", |r| r.joints[1].dynamics.mass_kg = -1.0),
             ("gear ratio", |r| r.joints[0].dynamics.gear_ratio = 0.0),
             ("finite", |r| r.joints[2].a_mm = f64::NAN),

@@ -485,7 +485,7 @@ impl Planner {
         for (index, ev) in t.events.iter().enumerate() {
             if let Some((w, x, y, z)) = ev.quat_wxyz {
                 let norm = (w * w + x * x + y * y + z * z).sqrt();
-                if !((norm - 1.0).abs() <= 1e-6) {
+                if norm.is_nan() || (norm - 1.0).abs() > 1e-6 {
                     return Err(PlanFailure::Event { file: file.to_owned(), index, time: ev.time_s, message: format!("quat_wxyz has norm {norm}, expected a unit quaternion") });
                 }
             }
