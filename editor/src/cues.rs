@@ -1,6 +1,6 @@
-//! Visual cues beyond the mode's overlay: the 2-D workspace fan on the
-//! table at the probe's height (§3.3.5, Fig. 3.7) and, on hover, the reason
-//! a red path stretch failed its check (§4.3).
+//! Visual cues beyond the mode's overlay: the probe, the 2-D workspace fan
+//! on the table at the probe's height (§3.3.5, Fig. 3.7) and, on hover, the
+//! reason a red path stretch failed its check (§4.3).
 
 use bevy::color::palettes::css;
 use bevy::prelude::*;
@@ -26,7 +26,7 @@ pub struct CuesPlugin;
 
 impl Plugin for CuesPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<FanCache>().add_systems(Update, (update_fan, draw_fan).chain()).add_systems(EguiPrimaryContextPass, path_issue_tooltip);
+        app.init_resource::<FanCache>().add_systems(Update, ((update_fan, draw_fan).chain(), draw_probe)).add_systems(EguiPrimaryContextPass, path_issue_tooltip);
     }
 }
 
@@ -71,6 +71,19 @@ fn draw_fan(cache: Res<FanCache>, mut gizmos: Gizmos) {
     if let Some(fan) = &cache.fan {
         gizmos.linestrip(fan_outline(fan, 48).iter().map(frames::point), css::GOLD.with_alpha(0.8));
     }
+}
+
+/// The probe: its tip and a 10 cm shaft along its z axis (§3.2.1), grey
+/// while the pose is stale (held, not measured).
+fn draw_probe(probe: Res<ProbeState>, mut gizmos: Gizmos) {
+    let Some(pose) = probe.pose.as_ref().filter(|p| p.tip.parent == rpar_sdk::Frame::Base) else {
+        return;
+    };
+    let colour = if pose.stale { css::GRAY } else { css::ORANGE_RED };
+    let tip = pose.tip_position();
+    let back = tip - pose.tip.iso.rotation * nalgebra::Vector3::z() * 0.1;
+    gizmos.sphere(Isometry3d::from_translation(frames::point(&tip)), 0.006, colour);
+    gizmos.line(frames::point(&tip), frames::point(&back), colour);
 }
 
 fn path_issue_tooltip(
