@@ -86,6 +86,8 @@ pub struct PickPlaceMode {
     tip: Option<Point3<f64>>,
     /// Stride between samples that get CFV/collision checks (IK runs on all).
     check_stride: usize,
+    /// The obstacles as drawable meshes (name, vertices in B, triangles).
+    obstacle_meshes: Vec<(String, Vec<Point3<f64>>, Vec<[u32; 3]>)>,
 }
 
 impl Default for PickPlaceMode {
@@ -130,6 +132,7 @@ impl PickPlaceMode {
             ops: Operations::default(),
             tip: None,
             check_stride: 2,
+            obstacle_meshes: Vec::new(),
         }
     }
 
@@ -314,6 +317,10 @@ impl PickPlaceMode {
         m.r0 = r0;
         m.cfv = Some(Arc::new(Cfv::new(centres, r0).map_err(|e| field_err("cfv", e.to_string()))?));
         let mut obstacles = Vec::new();
+        m.obstacle_meshes = sec.obstacles.iter().map(|o| {
+            let (v, t) = o.mesh();
+            (o.name.clone(), v, t)
+        }).collect();
         for (k, o) in sec.obstacles.iter().enumerate() {
             let (shape, local) = crate::collision::to_parry(k, &o.link_shape())
                 .map_err(|e| field_err(&format!("obstacles[{k}]"), e.to_string()))?;
@@ -660,6 +667,15 @@ impl InteractionMode for PickPlaceMode {
                 style: style(Rgba::VOLUME, 1.0),
                 highlight: self.stroke.is_some(),
                 tooltip: None,
+            });
+        }
+        for (k, (name, vertices, triangles)) in self.obstacle_meshes.iter().enumerate() {
+            items.push(OverlayItem {
+                id: format!("obstacle-{k}"),
+                shape: Shape::Mesh { vertices: vertices.clone(), triangles: triangles.clone() },
+                style: style(Rgba([0.55, 0.55, 0.6, 0.85]), 1.0),
+                highlight: false,
+                tooltip: Some(format!("obstacle {k}: {name}")),
             });
         }
         let ends: Vec<Point3<f64>> = self.edit.start.iter().chain(self.edit.goal.iter()).copied().collect();

@@ -109,6 +109,63 @@ impl Obstacle {
         )
     }
 
+    /// A triangle mesh of the obstacle in B (for drawing): boxes exact,
+    /// spheres and cylinders faceted (24 segments).
+    pub fn mesh(&self) -> (Vec<Point3<f64>>, Vec<[u32; 3]>) {
+        let pose = self.pose();
+        let (mut v, mut t): (Vec<Point3<f64>>, Vec<[u32; 3]>) = (Vec::new(), Vec::new());
+        match self.shape {
+            ObstacleShape::Box { size_mm: (a, b, c) } => {
+                let h = Vector3::new(a, b, c) * 0.5e-3;
+                for k in 0..8u32 {
+                    let s = |bit: u32| if k & bit != 0 { 1.0 } else { -1.0 };
+                    v.push(Point3::new(s(1) * h.x, s(2) * h.y, s(4) * h.z));
+                }
+                // Two triangles per face, corners indexed by their sign bits.
+                for f in [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]] {
+                    t.push([f[0], f[1], f[2]]);
+                    t.push([f[0], f[2], f[3]]);
+                }
+            }
+            ObstacleShape::Cylinder { radius_mm, height_mm } => {
+                let (r, hz, n) = (radius_mm * 1e-3, height_mm * 0.5e-3, 24u32);
+                for k in 0..n {
+                    let a = std::f64::consts::TAU * f64::from(k) / f64::from(n);
+                    v.push(Point3::new(r * a.cos(), r * a.sin(), -hz));
+                    v.push(Point3::new(r * a.cos(), r * a.sin(), hz));
+                }
+                v.push(Point3::new(0.0, 0.0, -hz));
+                v.push(Point3::new(0.0, 0.0, hz));
+                let (bottom, top) = (2 * n, 2 * n + 1);
+                for k in 0..n {
+                    let (a0, a1, b0, b1) = (2 * k, 2 * k + 1, 2 * ((k + 1) % n), 2 * ((k + 1) % n) + 1);
+                    t.push([a0, b0, b1]);
+                    t.push([a0, b1, a1]);
+                    t.push([bottom, b0, a0]);
+                    t.push([top, a1, b1]);
+                }
+            }
+            ObstacleShape::Sphere { radius_mm } => {
+                let (r, rings, around) = (radius_mm * 1e-3, 12u32, 24u32);
+                for i in 0..=rings {
+                    let polar = std::f64::consts::PI * f64::from(i) / f64::from(rings);
+                    for k in 0..around {
+                        let a = std::f64::consts::TAU * f64::from(k) / f64::from(around);
+                        v.push(Point3::new(r * polar.sin() * a.cos(), r * polar.sin() * a.sin(), r * polar.cos()));
+                    }
+                }
+                for i in 0..rings {
+                    for k in 0..around {
+                        let (p, q) = (i * around + k, i * around + (k + 1) % around);
+                        t.push([p, p + around, q + around]);
+                        t.push([p, q + around, q]);
+                    }
+                }
+            }
+        }
+        (v.into_iter().map(|p| pose * p).collect(), t)
+    }
+
     /// The shape in rpar's SI link-shape form.
     pub fn link_shape(&self) -> rpar_sdk::robot::LinkShape {
         use rpar_sdk::robot::LinkShape;
@@ -196,5 +253,39 @@ impl CfvSpec {
                 (radius_mm * 1e-3, out)
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod mesh_tests {
+    use super::*;
+
+    fn closed(t: &[[u32; 3]]) -> bool {
+        let mut edges = std::collections::HashMap::new();
+        for f in t {
+            for (a, b) in [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])] {
+                *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+            }
+        }
+        edges.values().all(|&n| n == 2)
+    }
+
+    #[test]
+    fn obstacle_meshes_are_closed_and_placed() {
+        let at = |shape| Obstacle { name: "o".into(), shape, xyz_mm: (300.0, 0.0, 125.0), rpy_deg: (0.0, 0.0, 90.0) };
+        let (v, t) = at(ObstacleShape::Box { size_mm: (80.0, 40.0, 250.0) }).mesh();
+        assert_eq!((v.len(), t.len()), (8, 12));
+        assert!(closed(&t));
+        // Turned 90° about z: the 80 mm side lies along y.
+        let ys: Vec<f64> = v.iter().map(|p| p.y).collect();
+        assert!(ys.iter().all(|y| (y.abs() - 0.04).abs() < 1e-12), "{ys:?}");
+        for shape in [ObstacleShape::Cylinder { radius_mm: 30.0, height_mm: 100.0 }, ObstacleShape::Sphere { radius_mm: 50.0 }] {
+            let (v, t) = at(shape).mesh();
+            let centre = Point3::new(0.3, 0.0, 0.125);
+            assert!(v.iter().all(|p| (p - centre).norm() <= 0.06 + 1e-12));
+            assert!(t.iter().flatten().all(|&i| (i as usize) < v.len()));
+        }
+        let (_, t) = at(ObstacleShape::Cylinder { radius_mm: 30.0, height_mm: 100.0 }).mesh();
+        assert!(closed(&t));
     }
 }
