@@ -8,6 +8,7 @@
 
 #![allow(clippy::unwrap_used)]
 
+use bevy::diagnostic::{DiagnosticsStore, FrameTimeDiagnosticsPlugin};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Point3;
 use rpar_editor::headless::headless_session_app;
@@ -54,6 +55,7 @@ fn frame_budget(c: &mut Criterion) {
     let path = dir.join("dense.ron");
     std::fs::write(&path, task).unwrap();
     let (mut app, probe) = headless_session_app(&path, &dir.join("autosave")).unwrap();
+    app.add_plugins(FrameTimeDiagnosticsPlugin::default());
     if let Some(f) = &app.world().resource::<rpar_editor::session::EditorSession>().load_failure {
         panic!("the dense task does not open: {}", f.message);
     }
@@ -82,6 +84,15 @@ fn frame_budget(c: &mut Criterion) {
             app.update();
         })
     });
+    // Bevy's own frame-time diagnostic over the last frames of the run.
+    if let Some(d) = app.world().resource::<DiagnosticsStore>().get(&FrameTimeDiagnosticsPlugin::FRAME_TIME) {
+        eprintln!(
+            "Bevy FrameTimeDiagnostics: mean {:.2} ms over the last {} frames, smoothed {:.2} ms",
+            d.average().unwrap_or(f64::NAN),
+            d.history_len(),
+            d.smoothed().unwrap_or(f64::NAN)
+        );
+    }
 }
 
 criterion_group! {
