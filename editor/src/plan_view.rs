@@ -241,6 +241,7 @@ fn draw_plan(mut gizmos: Gizmos, providers: Res<Providers>, state: Res<PlanState
     let Some(robot) = providers.robot() else {
         return;
     };
+    draw_self_collision(&mut gizmos, robot.as_ref(), replan);
     if let Some(traj) = outcome.trajectory() {
         gizmos.linestrip(ee_trace(robot.as_ref(), &traj.q, usize::MAX, 400), css::AQUA);
     }
@@ -250,6 +251,35 @@ fn draw_plan(mut gizmos: Gizmos, providers: Res<Providers>, state: Res<PlanState
             _ => usize::MAX,
         };
         gizmos.linestrip(ee_trace(robot.as_ref(), &sim.q, upto, 400), css::FUCHSIA);
+    }
+}
+
+/// The robot at the first self-colliding sample of a failed path, as a
+/// grey skeleton with the two colliding links red (§4.3, Fig. 4.7).
+fn draw_self_collision(gizmos: &mut Gizmos, robot: &dyn RobotModel, replan: &rpar_pipeline::plan::Replan) {
+    let Some((issue, (a, b))) = replan.samples.issues.iter().find_map(|i| match i.reason {
+        rpar_sdk::mode::IssueReason::SelfCollision { link_a, link_b } => Some((i, (link_a, link_b))),
+        _ => None,
+    }) else {
+        return;
+    };
+    let Some(q) = &replan.samples.q else {
+        return;
+    };
+    let k = replan.samples.s.partition_point(|&s| s < issue.s_start).min(q.rows().saturating_sub(1));
+    let Ok(poses) = robot.fk(q.row(k)) else {
+        return;
+    };
+    // Frame 0 is the base; link i's shape hangs on frame i, up to frame i + 1.
+    let mut frames_b: Vec<Vec3> = vec![Vec3::ZERO];
+    frames_b.extend(poses.links.iter().map(|l| frames::vector(&l.translation.vector)));
+    frames_b.push(frames::vector(&poses.end_effector.translation.vector));
+    for (i, w) in frames_b.windows(2).enumerate() {
+        let hit = i == a || i == b;
+        gizmos.line(w[0], w[1], if hit { css::RED } else { css::SILVER });
+        if hit {
+            gizmos.sphere(Isometry3d::from_translation(w[0]), 0.02, css::RED);
+        }
     }
 }
 
