@@ -70,45 +70,98 @@ pub struct Weights {
 impl BarrierProblem {
     /// Builds the problem from midpoint coefficients.
     pub fn new(coef: &PathCoefficients, b_start: f64, b_end: f64) -> Self {
+        let mut p = Self::empty();
+        p.rebuild(coef, b_start, b_end);
+        p
+    }
+
+    /// The problem with N = 0 (a buffer for [`Self::rebuild`]).
+    pub(crate) fn empty() -> Self {
+        Self {
+            n: 0,
+            ndof: 0,
+            ds: 0.0,
+            b_start: 0.0,
+            b_end: 0.0,
+            alpha: Vec::new(),
+            beta: Vec::new(),
+            g: Vec::new(),
+            v: Vec::new(),
+            kv: Vec::new(),
+            tau_min: Vec::new(),
+            tau_max: Vec::new(),
+            vmax2: Vec::new(),
+            viscous: false,
+            const_tau: 0.0,
+            const_vel: 0.0,
+        }
+    }
+
+    /// [`Self::new`] into `self`, reusing its buffers (same values).
+    pub(crate) fn rebuild(&mut self, coef: &PathCoefficients, b_start: f64, b_end: f64) {
         let n = coef.n_segments;
         let ds = 1.0 / n as f64;
         let len = coef.m.len();
-        let mut alpha = Vec::with_capacity(len);
-        let mut beta = Vec::with_capacity(len);
+        let (alpha, beta) = (&mut self.alpha, &mut self.beta);
+        alpha.clear();
+        beta.clear();
+        alpha.reserve(len);
+        beta.reserve(len);
         for k in 0..len {
             alpha.push(0.5 * coef.c[k] - coef.m[k] / (2.0 * ds));
             beta.push(0.5 * coef.c[k] + coef.m[k] / (2.0 * ds));
         }
-        let kv: Vec<f64> = coef.dq.iter().map(|d| 0.5 * d * d).collect();
-        let half_ln: Vec<f64> = (0..coef.ndof).map(|j| (0.5 * (coef.tau_max[j] - coef.tau_min[j])).ln()).collect();
-        let vel_ln: Vec<f64> = coef.vel_max.iter().map(|v| (v * v).ln()).collect();
+        self.kv.clear();
+        self.kv.extend(coef.dq.iter().map(|d| 0.5 * d * d));
         let mut const_tau = 0.0;
         let mut const_vel = 0.0;
-        for (k, kvk) in kv.iter().enumerate() {
+        // log((τ̄ − τ̲)/2) and log q̇max² per joint (ndof ≤ 8 on the stack).
+        let per_joint = |j: usize| ((0.5 * (coef.tau_max[j] - coef.tau_min[j])).ln(), (coef.vel_max[j] * coef.vel_max[j]).ln());
+        let mut small = [(0.0, 0.0); 8];
+        let heap: Vec<(f64, f64)>;
+        let lns: &[(f64, f64)] = if coef.ndof <= small.len() {
+            for (j, s) in small.iter_mut().enumerate().take(coef.ndof) {
+                *s = per_joint(j);
+            }
+            &small[..coef.ndof]
+        } else {
+            heap = (0..coef.ndof).map(per_joint).collect();
+            &heap
+        };
+        for (k, kvk) in self.kv.iter().enumerate() {
             let j = k % coef.ndof;
-            const_tau += 2.0 * half_ln[j];
+            const_tau += 2.0 * lns[j].0;
             if *kvk != 0.0 {
-                const_vel += vel_ln[j];
+                const_vel += lns[j].1;
             }
         }
-        Self {
-            n,
-            ndof: coef.ndof,
-            ds,
-            b_start,
-            b_end,
-            alpha,
-            beta,
-            g: coef.g.clone(),
-            v: coef.v.clone(),
-            kv,
-            tau_min: coef.tau_min.clone(),
-            tau_max: coef.tau_max.clone(),
-            vmax2: coef.vel_max.iter().map(|v| v * v).collect(),
-            viscous: coef.has_viscous(),
-            const_tau,
-            const_vel,
-        }
+        let copy = |dst: &mut Vec<f64>, src: &[f64]| {
+            dst.clear();
+            dst.extend_from_slice(src);
+        };
+        copy(&mut self.g, &coef.g);
+        copy(&mut self.v, &coef.v);
+        copy(&mut self.tau_min, &coef.tau_min);
+        copy(&mut self.tau_max, &coef.tau_max);
+        self.vmax2.clear();
+        self.vmax2.extend(coef.vel_max.iter().map(|v| v * v));
+        self.n = n;
+        self.ndof = coef.ndof;
+        self.ds = ds;
+        self.b_start = b_start;
+        self.b_end = b_end;
+        self.viscous = coef.has_viscous();
+        self.const_tau = const_tau;
+        self.const_vel = const_vel;
+    }
+
+    /// Bytes held by the buffers (capacity).
+    pub(crate) fn capacity_bytes(&self) -> usize {
+        [&self.alpha, &self.beta, &self.g, &self.v, &self.kv, &self.tau_min, &self.tau_max, &self.vmax2]
+            .iter()
+            .map(|v| v.capacity())
+            .sum::<usize>()
+            * size_of::<f64>()
     }
 
     /// The weights for (κ_τ, κ_v).

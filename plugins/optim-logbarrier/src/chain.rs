@@ -50,20 +50,34 @@ fn push_interval_x(planes: &mut Vec<HalfPlane>, iv: Interval) {
 pub fn backward(
     n: usize,
     b_end: f64,
-    mut stage: impl FnMut(usize, &mut Vec<HalfPlane>),
+    stage: impl FnMut(usize, &mut Vec<HalfPlane>),
 ) -> Result<Vec<Interval>, ChainFailure> {
-    let mut k = vec![Interval::new(0.0, 0.0); n + 1];
+    let mut k = Vec::new();
+    backward_into(n, b_end, stage, &mut k, &mut Vec::with_capacity(32))?;
+    Ok(k)
+}
+
+/// [`backward`] into `k` (resized to n + 1), with `planes` as scratch: no
+/// allocation once both are large enough. On failure `k` is unspecified.
+pub fn backward_into(
+    n: usize,
+    b_end: f64,
+    mut stage: impl FnMut(usize, &mut Vec<HalfPlane>),
+    k: &mut Vec<Interval>,
+    planes: &mut Vec<HalfPlane>,
+) -> Result<(), ChainFailure> {
+    k.clear();
+    k.resize(n + 1, Interval::new(0.0, 0.0));
     k[n] = Interval::new(b_end, b_end);
-    let mut planes = Vec::with_capacity(32);
     for i in (0..n).rev() {
         planes.clear();
-        stage(i, &mut planes);
-        push_interval_y(&mut planes, k[i + 1]);
+        stage(i, planes);
+        push_interval_y(planes, k[i + 1]);
         planes.push(HalfPlane::new(-1.0, 0.0, 0.0));
-        let iv = lp2::project_x(&planes).ok_or(ChainFailure::Stage(i))?;
+        let iv = lp2::project_x(planes).ok_or(ChainFailure::Stage(i))?;
         k[i] = Interval::new(iv.lo.max(0.0), iv.hi);
     }
-    Ok(k)
+    Ok(())
 }
 
 /// Forward reachable sets from `b_start`, intersected with the controllable
@@ -136,21 +150,36 @@ pub fn track(
     k: &[Interval],
     b_start: f64,
     rho: f64,
-    mut stage: impl FnMut(usize, &mut Vec<HalfPlane>),
+    stage: impl FnMut(usize, &mut Vec<HalfPlane>),
 ) -> Result<Vec<f64>, ChainFailure> {
+    let mut b = Vec::new();
+    track_into(k, b_start, rho, stage, &mut b, &mut Vec::with_capacity(32))?;
+    Ok(b)
+}
+
+/// [`track`] into `b` (resized to n + 1), with `planes` as scratch: no
+/// allocation once both are large enough. On failure `b` is unspecified.
+pub fn track_into(
+    k: &[Interval],
+    b_start: f64,
+    rho: f64,
+    mut stage: impl FnMut(usize, &mut Vec<HalfPlane>),
+    b: &mut Vec<f64>,
+    planes: &mut Vec<HalfPlane>,
+) -> Result<(), ChainFailure> {
     let n = k.len().saturating_sub(1);
     if !k[0].contains(b_start, 1e-12 * (1.0 + b_start)) {
         return Err(ChainFailure::Start);
     }
-    let mut b = vec![b_start; n + 1];
-    let mut planes = Vec::with_capacity(32);
+    b.clear();
+    b.resize(n + 1, b_start);
     for i in 0..n {
         planes.clear();
-        stage(i, &mut planes);
-        push_interval_y(&mut planes, k[i + 1]);
-        let r = lp2::y_range(&planes, b[i]).ok_or(ChainFailure::Stage(i))?;
+        stage(i, planes);
+        push_interval_y(planes, k[i + 1]);
+        let r = lp2::y_range(planes, b[i]).ok_or(ChainFailure::Stage(i))?;
         let (lo, hi) = (r.lo.max(k[i + 1].lo), r.hi.min(k[i + 1].hi));
         b[i + 1] = if i + 1 == n { k[n].lo } else { lo + rho * (hi - lo) };
     }
-    Ok(b)
+    Ok(())
 }

@@ -110,6 +110,40 @@ impl PathCoefficients {
         limits: &Limits,
         sampling: Sampling,
     ) -> Result<Self, PlanError> {
+        let mut out = Self::empty(sampling);
+        out.evaluate_into(robot, path, limits, sampling, &mut PathDynamics::default())?;
+        Ok(out)
+    }
+
+    /// No samples, no joints (a buffer for [`Self::evaluate_into`]).
+    pub(crate) fn empty(sampling: Sampling) -> Self {
+        Self {
+            sampling,
+            n_segments: 0,
+            ndof: 0,
+            m: Vec::new(),
+            c: Vec::new(),
+            g: Vec::new(),
+            v: Vec::new(),
+            dq: Vec::new(),
+            ddq: Vec::new(),
+            tau_min: Vec::new(),
+            tau_max: Vec::new(),
+            vel_max: Vec::new(),
+        }
+    }
+
+    /// [`Self::evaluate`] into `self`, reusing its buffers (and `pd`, the
+    /// robot's output buffer): no allocation once the buffers are large
+    /// enough. On error `self` holds partial data.
+    pub(crate) fn evaluate_into(
+        &mut self,
+        robot: &dyn RobotModel,
+        path: &JointPath,
+        limits: &Limits,
+        sampling: Sampling,
+        pd: &mut PathDynamics,
+    ) -> Result<(), PlanError> {
         validate_inputs(robot, path, limits)?;
         let ndof = robot.dof();
         let n_segments = path.n_segments();
@@ -117,27 +151,27 @@ impl PathCoefficients {
             Sampling::Midpoints => (n_segments, |k| 2 * k + 1),
             Sampling::GridPoints => (n_segments + 1, |k| 2 * k),
         };
-        let mut out = Self {
-            sampling,
-            n_segments,
-            ndof,
-            m: Vec::with_capacity(count * ndof),
-            c: Vec::with_capacity(count * ndof),
-            g: Vec::with_capacity(count * ndof),
-            v: Vec::with_capacity(count * ndof),
-            dq: Vec::with_capacity(count * ndof),
-            ddq: Vec::with_capacity(count * ndof),
-            tau_min: limits.joints().iter().map(|l| l.torque_min).collect(),
-            tau_max: limits.joints().iter().map(|l| l.torque_max).collect(),
-            vel_max: limits.joints().iter().map(|l| l.velocity_max).collect(),
-        };
+        self.sampling = sampling;
+        self.n_segments = n_segments;
+        self.ndof = ndof;
+        for vec in [&mut self.m, &mut self.c, &mut self.g, &mut self.v, &mut self.dq, &mut self.ddq] {
+            vec.clear();
+            vec.reserve(count * ndof);
+        }
+        let out = self;
+        let joints = limits.joints();
+        out.tau_min.clear();
+        out.tau_min.extend(joints.iter().map(|l| l.torque_min));
+        out.tau_max.clear();
+        out.tau_max.extend(joints.iter().map(|l| l.torque_max));
+        out.vel_max.clear();
+        out.vel_max.extend(joints.iter().map(|l| l.velocity_max));
         // One reusable buffer: models that override `fill_path_dynamics`
         // (rpar-robot-serial does) evaluate without allocating.
-        let mut pd = PathDynamics::default();
         for k in 0..count {
             let r = row_of(k);
             let (q, dq, ddq) = (path.q().row(r), path.dq().row(r), path.ddq().row(r));
-            robot.fill_path_dynamics(q, dq, ddq, &mut pd)?;
+            robot.fill_path_dynamics(q, dq, ddq, pd)?;
             for (what, vec) in [("m(s)", &pd.m), ("c(s)", &pd.c), ("g(s)", &pd.g), ("v(s)", &pd.v)] {
                 if vec.len() != ndof {
                     return Err(PlanError::Robot(RobotError::DofMismatch { what, expected: ndof, got: vec.len() }));
@@ -153,7 +187,16 @@ impl PathCoefficients {
             out.dq.extend_from_slice(dq);
             out.ddq.extend_from_slice(ddq);
         }
-        Ok(out)
+        Ok(())
+    }
+
+    /// Bytes held by the buffers (capacity).
+    pub(crate) fn capacity_bytes(&self) -> usize {
+        [&self.m, &self.c, &self.g, &self.v, &self.dq, &self.ddq, &self.tau_min, &self.tau_max, &self.vel_max]
+            .iter()
+            .map(|v| v.capacity())
+            .sum::<usize>()
+            * size_of::<f64>()
     }
 
     /// Number of samples (N or N+1).

@@ -67,6 +67,18 @@ impl Workspace {
         self.tinv.resize(len, 0.0);
     }
 
+    /// Bytes held by the buffers (capacity).
+    pub(crate) fn capacity_bytes(&self) -> usize {
+        [
+            &self.grad, &self.diag, &self.off, &self.dir, &self.rhs, &self.scratch, &self.trial, &self.tgrad, &self.tdiag, &self.toff, &self.inv,
+            &self.tinv,
+        ]
+        .iter()
+        .map(|v| v.capacity())
+        .sum::<usize>()
+            * size_of::<f64>()
+    }
+
     /// The gradient at the last evaluated point (free variables).
     pub fn gradient(&self) -> &[f64] {
         &self.grad

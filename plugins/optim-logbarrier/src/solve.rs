@@ -1,14 +1,16 @@
 //! The log-barrier solve: coefficients → problem → strictly feasible start →
 //! Newton (with a κ continuation on cold starts) → certified trajectory.
 
-use rpar_sdk::{JointPath, Limits, OptimizerParams, PlanError, RobotModel, Trajectory};
+use std::cell::RefCell;
+
+use rpar_sdk::{JointPath, Limits, OptimizerParams, PathDynamics, PlanError, RobotModel, Trajectory};
 
 use crate::barrier::BarrierProblem;
 use crate::coefficients::{self, PathCoefficients, Sampling};
 use crate::gap::{self, GapCertificate};
 use crate::newton::{self, NewtonSettings, Workspace};
 use crate::output;
-use crate::start::{self, Start};
+use crate::start::{self, Start, StartScratch};
 
 /// Everything about one path that does not depend on κ: evaluate once, solve
 /// for many κ.
@@ -26,13 +28,96 @@ impl Prepared {
     /// Validates the inputs, evaluates the coefficients (eq. 4.15–4.18) at the
     /// midpoints and builds a strictly feasible start, or says why there is none.
     pub fn new(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, b_start: f64, b_end: f64) -> Result<Self, PlanError> {
+        with_scratch(|s| {
+            let mut prep = Self::empty();
+            prep.prepare_into(robot, path, limits, b_start, b_end, &mut s.pd, &mut s.start_scratch)?;
+            Ok(prep)
+        })
+    }
+
+    fn empty() -> Self {
+        Self { coef: PathCoefficients::empty(Sampling::Midpoints), problem: BarrierProblem::empty(), start: Start::empty() }
+    }
+
+    /// [`Self::new`] into `self`, reusing its buffers. On error `self` is unspecified.
+    #[allow(clippy::too_many_arguments)]
+    fn prepare_into(
+        &mut self,
+        robot: &dyn RobotModel,
+        path: &JointPath,
+        limits: &Limits,
+        b_start: f64,
+        b_end: f64,
+        pd: &mut PathDynamics,
+        start_scratch: &mut StartScratch,
+    ) -> Result<(), PlanError> {
         if path.n_segments() < 2 && b_start == 0.0 && b_end == 0.0 {
             return Err(PlanError::InvalidPath("rest-to-rest needs N ≥ 2 segments".into()));
         }
-        let coef = PathCoefficients::evaluate(robot, path, limits, Sampling::Midpoints)?;
-        let problem = BarrierProblem::new(&coef, b_start, b_end);
-        let start = start::feasible_start(&problem)?;
-        Ok(Self { coef, problem, start })
+        self.coef.evaluate_into(robot, path, limits, Sampling::Midpoints, pd)?;
+        self.problem.rebuild(&self.coef, b_start, b_end);
+        start::feasible_start_into(&self.problem, start_scratch, &mut self.start)
+    }
+
+    fn capacity_bytes(&self) -> usize {
+        self.coef.capacity_bytes() + self.problem.capacity_bytes() + self.start.capacity_bytes()
+    }
+}
+
+/// The per-call working memory of [`optimize`] (and of [`solve`],
+/// [`Prepared::new`], [`start::feasible_start`]): coefficient tables, the
+/// problem, the start's polygons and controllable sets, the Newton
+/// workspace. One per thread, reused from call to call, so a call at a
+/// size seen before allocates only its returned values: without it one
+/// N = 200 call allocated and freed ≈ 170 KB of large buffers, which the
+/// allocator gave back to the OS and the next call page-faulted in again.
+#[derive(Debug)]
+pub(crate) struct Scratch {
+    prep: Prepared,
+    pub(crate) pd: PathDynamics,
+    pub(crate) start_scratch: StartScratch,
+    newton: Workspace,
+    b: Vec<f64>,
+}
+
+impl Default for Scratch {
+    fn default() -> Self {
+        Self { prep: Prepared::empty(), pd: PathDynamics::default(), start_scratch: StartScratch::default(), newton: Workspace::default(), b: Vec::new() }
+    }
+}
+
+impl Scratch {
+    fn capacity_bytes(&self) -> usize {
+        self.prep.capacity_bytes() + self.start_scratch.capacity_bytes() + self.newton.capacity_bytes() + self.b.capacity() * size_of::<f64>()
+    }
+}
+
+/// A thread's [`Scratch`] is dropped after a call that left it holding more
+/// than this (N of several thousand): a large problem does not pin its memory.
+const SCRATCH_KEEP_BYTES: usize = 8 << 20;
+
+thread_local! {
+    static SCRATCH: RefCell<Option<Box<Scratch>>> = const { RefCell::new(None) };
+}
+
+/// Runs `f` with this thread's scratch, or with a fresh one if it is in use
+/// (a re-entrant call, e.g. from a robot model) or gone (thread exit).
+pub(crate) fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
+    let mut f = Some(f);
+    let pooled = SCRATCH.try_with(|cell| {
+        let Ok(mut slot) = cell.try_borrow_mut() else { return None };
+        let s = slot.get_or_insert_with(Box::default);
+        let r = f.take().map(|f| f(s));
+        if s.capacity_bytes() > SCRATCH_KEEP_BYTES {
+            *slot = None;
+        }
+        r
+    });
+    match (pooled, f) {
+        (Ok(Some(r)), _) => r,
+        (_, Some(f)) => f(&mut Scratch::default()),
+        // `f` ran inside the pool and returned: the first arm matched.
+        (_, None) => unreachable!("with_scratch: closure consumed without a result"),
     }
 }
 
@@ -54,6 +139,20 @@ pub struct Solution {
 /// otherwise, for κ below 0.01, κ is approached from the first 100^K·κ ≥ 0.01
 /// by factors of 100 so the iterates follow the central path.
 pub fn solve_from(prep: &Prepared, b: &mut [f64], kappa_tau: f64, kappa_v: f64, params: &OptimizerParams, warm: bool, ws: &mut Workspace) -> Result<Solution, PlanError> {
+    let (iterations, grad_norm, certificate) = solve_in_place(prep, b, kappa_tau, kappa_v, params, warm, ws)?;
+    Ok(Solution { b: b.to_vec(), iterations, grad_norm, certificate })
+}
+
+/// [`solve_from`] without copying b into a [`Solution`]: (iterations, ‖J‖, certificate).
+fn solve_in_place(
+    prep: &Prepared,
+    b: &mut [f64],
+    kappa_tau: f64,
+    kappa_v: f64,
+    params: &OptimizerParams,
+    warm: bool,
+    ws: &mut Workspace,
+) -> Result<(usize, f64, Option<GapCertificate>), PlanError> {
     let p = &prep.problem;
     let mut iterations = 0usize;
     let final_settings = NewtonSettings { tolerance: params.tolerance, max_iterations: params.max_iterations as usize, ..Default::default() };
@@ -77,22 +176,42 @@ pub fn solve_from(prep: &Prepared, b: &mut [f64], kappa_tau: f64, kappa_v: f64, 
         return Err(PlanError::NotConverged { iterations, residual: r.grad_norm });
     }
     let certificate = gap::certify(p, w, b, ws.gradient(), &prep.start.upper);
-    Ok(Solution { b: b.to_vec(), iterations, grad_norm: r.grad_norm, certificate })
+    Ok((iterations, r.grad_norm, certificate))
 }
 
 /// Solves one κ pair from the prepared start and returns the trajectory.
 pub fn solve(prep: &Prepared, path: &JointPath, params: &OptimizerParams) -> Result<(Trajectory, Solution), PlanError> {
     coefficients::validate_params(params)?;
-    let mut b = prep.start.b.clone();
-    let mut ws = Workspace::default();
-    let sol = solve_from(prep, &mut b, params.kappa_tau, params.kappa_v, params, false, &mut ws)?;
-    let traj = output::build_trajectory(path, &prep.coef, &sol.b, sol.iterations, sol.certificate.map(|c| c.lower_bound));
-    Ok((traj, sol))
+    with_scratch(|s| {
+        let (traj, iterations, grad_norm, certificate) = solve_with(prep, path, params, &mut s.newton, &mut s.b)?;
+        Ok((traj, Solution { b: s.b.clone(), iterations, grad_norm, certificate }))
+    })
 }
 
-/// The whole pipeline for one κ pair: validate, evaluate, start, solve.
+/// Solves from `prep.start` in the buffers `ws`, `b` (b holds the solution
+/// after) and builds the trajectory.
+fn solve_with(
+    prep: &Prepared,
+    path: &JointPath,
+    params: &OptimizerParams,
+    ws: &mut Workspace,
+    b: &mut Vec<f64>,
+) -> Result<(Trajectory, usize, f64, Option<GapCertificate>), PlanError> {
+    b.clear();
+    b.extend_from_slice(&prep.start.b);
+    let (iterations, grad_norm, certificate) = solve_in_place(prep, b, params.kappa_tau, params.kappa_v, params, false, ws)?;
+    let traj = output::build_trajectory(path, &prep.coef, b, iterations, certificate.map(|c| c.lower_bound));
+    Ok((traj, iterations, grad_norm, certificate))
+}
+
+/// The whole pipeline for one κ pair: validate, evaluate, start, solve. The
+/// working memory comes from a reusable per-thread scratch (no large
+/// allocation besides the returned trajectory once a size has been seen).
 pub fn optimize(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams) -> Result<Trajectory, PlanError> {
     coefficients::validate_params(params)?;
-    let prep = Prepared::new(robot, path, limits, params.b_start, params.b_end)?;
-    solve(&prep, path, params).map(|(t, _)| t)
+    with_scratch(|s| {
+        let Scratch { prep, pd, start_scratch, newton, b } = s;
+        prep.prepare_into(robot, path, limits, params.b_start, params.b_end, pd, start_scratch)?;
+        solve_with(prep, path, params, newton, b).map(|(t, ..)| t)
+    })
 }

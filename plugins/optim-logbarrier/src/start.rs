@@ -101,8 +101,50 @@ fn segment_planes_merged(p: &BarrierProblem, i: usize, theta: f64, out: &mut Vec
     }
 }
 
+/// Scratch of [`feasible_start_into`]: the stage polygons of one θ, the
+/// controllable sets and the planes of one stage, kept between calls.
+#[derive(Clone, Debug, Default)]
+pub struct StartScratch {
+    cache: Vec<HalfPlane>,
+    offsets: Vec<usize>,
+    kt: Vec<Interval>,
+    planes: Vec<HalfPlane>,
+}
+
+impl StartScratch {
+    /// Bytes held by the buffers (capacity).
+    pub(crate) fn capacity_bytes(&self) -> usize {
+        (self.cache.capacity() + self.planes.capacity()) * size_of::<HalfPlane>()
+            + self.offsets.capacity() * size_of::<usize>()
+            + self.kt.capacity() * size_of::<Interval>()
+    }
+}
+
+impl Start {
+    /// No start (a buffer for [`feasible_start_into`]).
+    pub(crate) fn empty() -> Self {
+        Self { b: Vec::new(), upper: Vec::new(), margin: 0.0 }
+    }
+
+    /// Bytes held by the buffers (capacity).
+    pub(crate) fn capacity_bytes(&self) -> usize {
+        (self.b.capacity() + self.upper.capacity()) * size_of::<f64>()
+    }
+}
+
 /// Feasibility, upper bounds and a strictly feasible start, or the typed error.
 pub fn feasible_start(p: &BarrierProblem) -> Result<Start, PlanError> {
+    crate::solve::with_scratch(|s| {
+        let mut out = Start::empty();
+        feasible_start_into(p, &mut s.start_scratch, &mut out)?;
+        Ok(out)
+    })
+}
+
+/// [`feasible_start`] into `out`, with the working memory in `ws`: no
+/// allocation on success once the buffers are large enough. On error `out`
+/// is unspecified.
+pub fn feasible_start_into(p: &BarrierProblem, ws: &mut StartScratch, out: &mut Start) -> Result<(), PlanError> {
     let n = p.n;
     // Near rest τ ≈ g, so no margin above g's own distance to the bounds can
     // work: start at a quarter of it.
@@ -116,25 +158,33 @@ pub fn feasible_start(p: &BarrierProblem) -> Result<Start, PlanError> {
     let first = (START_FRACTION_OF_G_MARGIN * theta_g).min(MARGINS[0]);
     let margins = std::iter::once(first).filter(|t| *t > 0.0).chain(MARGINS.into_iter().filter(|t| *t < first));
     // The stage polygons of one θ, built once for the backward and the forward pass.
-    let mut cache: Vec<HalfPlane> = Vec::with_capacity(n * (2 * p.ndof + 1));
-    let mut offsets: Vec<usize> = Vec::with_capacity(n + 1);
+    let StartScratch { cache, offsets, kt, planes } = ws;
+    cache.reserve(n * (2 * p.ndof + 1));
+    offsets.reserve(n + 1);
     for theta in margins {
         cache.clear();
         offsets.clear();
         offsets.push(0);
         for i in 0..n {
-            segment_planes_merged(p, i, theta, &mut cache);
+            segment_planes_merged(p, i, theta, cache);
             offsets.push(cache.len());
         }
+        let (cache, offsets) = (&*cache, &*offsets);
         let stage = |i: usize, out: &mut Vec<HalfPlane>| out.extend_from_slice(&cache[offsets[i]..offsets[i + 1]]);
-        let Ok(kt) = chain::backward(n, p.b_end, stage) else { continue };
+        if chain::backward_into(n, p.b_end, stage, kt, planes).is_err() {
+            continue;
+        }
         if (1..n).any(|i| !kt[i].hi.is_finite()) {
             break; // unbounded: reported below
         }
         for rho in RHOS {
-            let Ok(b) = chain::track(&kt, p.b_start, rho, stage) else { continue };
-            if b.iter().all(|x| x.is_finite()) && p.is_strictly_feasible(&b) {
-                return Ok(Start { b, upper: velocity_upper_bounds(p), margin: theta });
+            if chain::track_into(kt, p.b_start, rho, stage, &mut out.b, planes).is_err() {
+                continue;
+            }
+            if out.b.iter().all(|x| x.is_finite()) && p.is_strictly_feasible(&out.b) {
+                velocity_upper_bounds_into(p, &mut out.upper);
+                out.margin = theta;
+                return Ok(());
             }
         }
     }
@@ -156,7 +206,15 @@ pub fn feasible_start(p: &BarrierProblem) -> Result<Start, PlanError> {
 /// moves. Coarse but cheap: they only scale the residual term of the
 /// certificate, which multiplies ‖J‖ < 1e-9.
 pub fn velocity_upper_bounds(p: &BarrierProblem) -> Vec<f64> {
-    let mut ub = vec![f64::INFINITY; p.n + 1];
+    let mut ub = Vec::new();
+    velocity_upper_bounds_into(p, &mut ub);
+    ub
+}
+
+/// [`velocity_upper_bounds`] into `ub` (resized to N + 1).
+pub fn velocity_upper_bounds_into(p: &BarrierProblem, ub: &mut Vec<f64>) {
+    ub.clear();
+    ub.resize(p.n + 1, f64::INFINITY);
     ub[0] = p.b_start;
     ub[p.n] = p.b_end;
     for i in 0..p.n {
@@ -172,7 +230,6 @@ pub fn velocity_upper_bounds(p: &BarrierProblem) -> Vec<f64> {
             }
         }
     }
-    ub
 }
 
 /// The worst excess of g alone over a torque range (joint, segment, excess).
