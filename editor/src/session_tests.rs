@@ -203,14 +203,17 @@ fn a_full_pick_and_place_session() {
     // Export: the program of the current trajectory, a real file.
     h.press(KeyCode::PageDown);
     assert_eq!(h.step(), 6);
+    // Through the export dialog's function, on the current outcome.
     let robot = h.app.world().resource::<crate::Providers>().robot().unwrap();
-    let samples = rpar_pipeline::resample(&traj, 0.01).unwrap();
-    let program = h.dir.join("program.acl");
-    let mut file = std::fs::File::create(&program).unwrap();
-    let meta = rpar_pipeline::ExportMeta::default();
     let format = robot.exporters().first().map(|e| e.format().to_owned()).expect("the robot has an exporter");
-    rpar_pipeline::export_samples(robot.as_ref(), &samples, &format, &meta, &mut file).unwrap();
-    assert!(std::fs::metadata(&program).unwrap().len() > 100);
+    let program = h.dir.join("program.acl");
+    let meta = rpar_pipeline::ExportMeta::default();
+    let report = crate::planning_panels::export_current(&outcome, robot.as_ref(), &format, &program, 0.01, &meta).unwrap();
+    assert_eq!(report.path, program);
+    assert_eq!(report.samples, (traj.duration / 0.01).ceil() as usize + 1, "{report:?}");
+    let text = std::fs::read_to_string(&program).unwrap();
+    assert_eq!(text.len(), report.bytes);
+    assert!(text.len() > 100);
 
     // Save, and reopen: the same path request and step.
     let saved = h.dir.join("saved.ron");

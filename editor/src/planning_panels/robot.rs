@@ -219,6 +219,35 @@ fn file_actions(ui: &mut egui::Ui, panel: &mut RobotPanel, model: &DhRobotFile, 
     });
 }
 
+/// Creation mode (Fig. 6.1): a new link appended after the last, a copy of
+/// it renamed, so the chain stays valid and the user edits from there.
+pub fn add_link(model: &mut DhRobotFile) {
+    if let Some(last) = model.joints.last().cloned() {
+        let mut j = last;
+        j.name = format!("joint{}", model.joints.len() + 1);
+        model.joints.push(j);
+    }
+}
+
+/// Removes the last link; a chain keeps at least one.
+pub fn remove_last_link(model: &mut DhRobotFile) -> bool {
+    if model.joints.len() > 1 {
+        model.joints.pop();
+        true
+    } else {
+        false
+    }
+}
+
+/// A new one-link robot to build up link by link, from `template`'s first
+/// joint (units and limits of a real motor as a start).
+pub fn new_robot(template: &DhRobotFile) -> DhRobotFile {
+    let mut r = template.clone();
+    r.name = "new-robot".into();
+    r.joints.truncate(1);
+    r
+}
+
 fn dh_view(ui: &mut egui::Ui, panel: &mut RobotPanel, file: &Path, loaded: &DhRobotFile) {
     ui.label(format!("{} — {} joints, from {}", loaded.name, loaded.joints.len(), file.display()));
     ui.horizontal(|ui| {
@@ -226,8 +255,21 @@ fn dh_view(ui: &mut egui::Ui, panel: &mut RobotPanel, file: &Path, loaded: &DhRo
             if ui.button("Modify").clicked() {
                 panel.edit = Some(loaded.clone());
             }
-        } else if ui.button("Discard changes").clicked() {
-            panel.edit = None;
+            if ui.button("New robot").clicked() {
+                panel.edit = Some(new_robot(loaded));
+            }
+        } else {
+            if ui.button("Discard changes").clicked() {
+                panel.edit = None;
+            }
+            if let Some(m) = &mut panel.edit {
+                if ui.button("Add link").clicked() {
+                    add_link(m);
+                }
+                if ui.add_enabled(m.joints.len() > 1, egui::Button::new("Remove last link")).clicked() {
+                    remove_last_link(m);
+                }
+            }
         }
     });
     let editing = panel.edit.is_some();
@@ -317,6 +359,21 @@ mod tests {
         options.insert("path".to_owned(), "scorbot-er7".to_owned());
         assert!(description_file("robot/serial-chain", &options, &root).is_ok_and(|p| p.ends_with("robot.ron")));
         assert!(description_file("robot/other", &options, &root).is_err_and(|e| e.contains("not a robot-serial model")));
+    }
+
+    #[test]
+    fn links_are_created_and_removed_and_the_chain_stays_valid() {
+        let mut r = new_robot(&preset());
+        assert_eq!(r.joints.len(), 1);
+        assert!(validate_description(&r).is_ok(), "{:?}", validate_description(&r).err());
+        add_link(&mut r);
+        add_link(&mut r);
+        assert_eq!(r.joints.len(), 3);
+        assert_eq!(r.joints[2].name, "joint3");
+        assert!(validate_description(&r).is_ok());
+        assert!(remove_last_link(&mut r) && remove_last_link(&mut r));
+        assert!(!remove_last_link(&mut r), "a chain keeps one link");
+        assert_eq!(r.joints.len(), 1);
     }
 
     #[test]
