@@ -24,6 +24,8 @@ impl Plugin for InteractionPlugin {
             .init_resource::<ModeFeedback>()
             .init_resource::<PendingActions>()
             .init_resource::<AcceptedEvents>()
+            .init_resource::<PendingParameters>()
+            .init_resource::<AcceptedParameters>()
             .init_resource::<TrackerFeed>()
             .init_state::<WorkflowStep>()
             .add_systems(Startup, publish_initial_overlay)
@@ -61,6 +63,14 @@ pub struct PendingActions(pub Vec<ProbeAction>);
 /// replaying them restores the state).
 #[derive(Resource, Debug, Clone, Default)]
 pub struct AcceptedEvents(pub Vec<ProbeEvent>);
+
+/// Mode parameter changes queued by the panels (name, value).
+#[derive(Resource, Debug, Clone, Default)]
+pub struct PendingParameters(pub Vec<(String, rpar_sdk::mode::ParamValue)>);
+
+/// Parameter changes the mode accepted this frame (time, name, value), for the session.
+#[derive(Resource, Debug, Clone, Default)]
+pub struct AcceptedParameters(pub Vec<(f64, String, rpar_sdk::mode::ParamValue)>);
 
 /// The editor's key bindings: key (with Ctrl?) → action.
 pub const KEY_BINDINGS: [(KeyCode, bool, ProbeAction, &str); 10] = [
@@ -310,12 +320,14 @@ fn drive_mode(
     mut pending: ResMut<PendingActions>,
     mut feedback: ResMut<ModeFeedback>,
     mut accepted: ResMut<AcceptedEvents>,
+    mut parameters: (ResMut<PendingParameters>, ResMut<AcceptedParameters>),
     mut overlay: ResMut<ActiveOverlay>,
     step: Res<State<WorkflowStep>>,
     mut next_step: ResMut<NextState<WorkflowStep>>,
 ) {
     let Some(mode) = &providers.mode else {
         pending.0.clear();
+        parameters.0.0.clear();
         return;
     };
     let mut mode = mode.lock().unwrap_or_else(|e| e.into_inner());
@@ -330,6 +342,17 @@ fn drive_mode(
         actions.push(None); // motion only: lets the mode update its highlight
     }
     let mut redraw = false;
+    // Parameters first: an action this frame sees the new values.
+    for (name, value) in parameters.0.0.drain(..) {
+        match mode.set_parameter(&name, value.clone()) {
+            Ok(()) => {
+                parameters.1.0.push((time.elapsed_secs_f64(), name, value));
+                feedback.path_generation += 1;
+                redraw = true;
+            }
+            Err(e) => feedback.last_error = Some(format!("parameter {name}: {e}")),
+        }
+    }
     for action in actions {
         let event = ProbeEvent {
             time: time.elapsed_secs_f64(),

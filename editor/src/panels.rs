@@ -5,7 +5,7 @@ use bevy::prelude::*;
 use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
 use rpar_sdk::{ProviderKind, TrackerStatus};
 
-use crate::interaction::{KEY_BINDINGS, ModeFeedback, ProbeState, WorkflowStep};
+use crate::interaction::{KEY_BINDINGS, ModeFeedback, PendingParameters, ProbeState, WorkflowStep};
 
 use crate::providers::{ProviderRegistry, Providers};
 
@@ -51,6 +51,7 @@ fn help_overlay(mut contexts: EguiContexts, help: Res<HelpVisible>) -> Result {
 
 fn workflow_panel(
     mut contexts: EguiContexts,
+    mut pending: ResMut<PendingParameters>,
     providers: Res<Providers>,
     step: Res<State<WorkflowStep>>,
     feedback: Res<ModeFeedback>,
@@ -63,7 +64,10 @@ fn workflow_panel(
         .show(ctx, |ui| {
             match &providers.mode {
                 Some(mode) => {
-                    let steps = mode.lock().unwrap_or_else(|e| e.into_inner()).steps();
+                    let (steps, parameters) = {
+                        let m = mode.lock().unwrap_or_else(|e| e.into_inner());
+                        (m.steps(), m.parameters())
+                    };
                     for (i, s) in steps.iter().enumerate() {
                         if i == step.get().0 {
                             ui.strong(format!("▶ {}", s.title));
@@ -71,6 +75,9 @@ fn workflow_panel(
                         } else {
                             ui.label(format!("  {}", s.title));
                         }
+                    }
+                    if !parameters.is_empty() {
+                        egui::CollapsingHeader::new("parameters").default_open(false).show(ui, |ui| parameter_editors(ui, &parameters, &mut pending));
                     }
                 }
                 None => {
@@ -96,6 +103,30 @@ fn workflow_panel(
             ui.weak("F1: keys");
         });
     Ok(())
+}
+
+/// One editor per mode parameter; a change is queued for the mode (which
+/// may refuse it: the error shows under the workflow).
+fn parameter_editors(ui: &mut egui::Ui, parameters: &[rpar_sdk::mode::Parameter], pending: &mut PendingParameters) {
+    use rpar_sdk::mode::ParamValue;
+    egui::Grid::new("mode-parameters").show(ui, |ui| {
+        for p in parameters {
+            ui.label(&p.label);
+            let changed = match p.value.clone() {
+                ParamValue::Float(mut v) => ui.add(egui::DragValue::new(&mut v).speed(0.5)).changed().then_some(ParamValue::Float(v)),
+                ParamValue::Int(mut v) => ui.add(egui::DragValue::new(&mut v)).changed().then_some(ParamValue::Int(v)),
+                ParamValue::Bool(mut v) => ui.checkbox(&mut v, "").changed().then_some(ParamValue::Bool(v)),
+                ParamValue::Choice(v) => {
+                    ui.label(v);
+                    None
+                }
+            };
+            if let Some(value) = changed {
+                pending.0.push((p.name.clone(), value));
+            }
+            ui.end_row();
+        }
+    });
 }
 
 fn plugin_panel(

@@ -13,7 +13,7 @@ use rpar_pipeline::session::{Session, latest_autosave};
 use rpar_sdk::optimizer::KAPPA_TAU_LADDER;
 use rpar_sdk::{InteractionMode, ProviderKind, Registry};
 
-use crate::interaction::{AcceptedEvents, ModeFeedback};
+use crate::interaction::{AcceptedEvents, AcceptedParameters, ModeFeedback};
 use crate::replan::{PlanJob, PlanJobBuilder, PlanOutcome};
 use crate::providers::Providers;
 
@@ -138,6 +138,8 @@ impl Plugin for SessionPlugin {
         }
         app.insert_resource(session)
             .insert_resource(PlanJobBuilder(Arc::new(build_plan_job)))
+            .init_resource::<AcceptedEvents>()
+            .init_resource::<AcceptedParameters>()
             .add_systems(Startup, plan_opened_session)
             .add_systems(Update, (record_events, save_and_open, autosave).chain());
     }
@@ -152,12 +154,17 @@ fn plan_opened_session(es: Res<EditorSession>, feedback: Option<ResMut<ModeFeedb
     }
 }
 
-fn record_events(mut accepted: ResMut<AcceptedEvents>, mut es: ResMut<EditorSession>) {
-    if accepted.0.is_empty() {
+fn record_events(mut accepted: ResMut<AcceptedEvents>, mut parameters: ResMut<AcceptedParameters>, mut es: ResMut<EditorSession>) {
+    if accepted.0.is_empty() && parameters.0.is_empty() {
         return;
     }
     let events = std::mem::take(&mut accepted.0);
+    let changes = std::mem::take(&mut parameters.0);
     if let Some(session) = &mut es.session {
+        // drive_mode applies a frame's parameters before its events.
+        for (t, name, value) in changes {
+            session.record_parameter(t, &name, value);
+        }
         for e in &events {
             session.record(e);
         }

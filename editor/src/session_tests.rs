@@ -215,6 +215,11 @@ fn a_full_pick_and_place_session() {
     assert_eq!(text.len(), report.bytes);
     assert!(text.len() > 100);
 
+    // A mode parameter changed from the panel is applied, recorded and replayed.
+    h.app.world_mut().resource_mut::<crate::interaction::PendingParameters>().0.push(("cylinder_radius".into(), rpar_sdk::mode::ParamValue::Float(28.0)));
+    h.app.update();
+    assert!(h.last_error().is_none() || !h.last_error().unwrap().starts_with("parameter"), "{:?}", h.last_error());
+
     // Save, and reopen: the same path request and step.
     let saved = h.dir.join("saved.ron");
     h.app.world_mut().resource_mut::<EditorSession>().save_request = Some(Some(saved.clone()));
@@ -224,6 +229,8 @@ fn a_full_pick_and_place_session() {
     let (session, planner) = Session::open(&saved, &registry).unwrap();
     assert!(session.task.events.len() >= 6 + 2 + 16, "the accepted events were recorded: {}", session.task.events.len());
     assert_eq!(planner.mode.current_step(), 6);
+    let radius = planner.mode.parameters().into_iter().find(|p| p.name == "cylinder_radius").map(|p| p.value);
+    assert_eq!(radius, Some(rpar_sdk::mode::ParamValue::Float(28.0)), "the parameter change was saved and replayed");
     let reopened = planner.mode.path_request().unwrap().points;
     assert_eq!(reopened.len(), modified.len());
     for (a, b) in reopened.iter().zip(&modified) {

@@ -67,6 +67,11 @@ impl Session {
         self.task.events.push(ScriptedEvent::from_event(event));
     }
 
+    /// Appends a mode parameter change the mode accepted.
+    pub fn record_parameter(&mut self, time_s: f64, name: &str, value: rpar_sdk::mode::ParamValue) {
+        self.task.events.push(ScriptedEvent::parameter(time_s, name, value));
+    }
+
     /// The session as RON text (the task-file format).
     pub fn to_ron(&self) -> Result<String, SessionError> {
         let pretty = ron::ser::PrettyConfig::new().depth_limit(3).struct_names(true);

@@ -53,6 +53,11 @@ fn sessions_round_trip_events_and_state() {
     assert!((UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.0, q.1, q.2, q.3)).angle_to(&tilt)) < 1e-12);
     assert_eq!(session.task.events[1].quat_wxyz, None, "identity is not written");
 
+    // A mode parameter change is part of the session too.
+    let radius = rpar_sdk::mode::ParamValue::Float(40.0);
+    planner.mode.set_parameter("cylinder_radius", radius.clone()).unwrap();
+    session.record_parameter(3.0, "cylinder_radius", radius.clone());
+
     let file = dir.join("edited.ron");
     session.save(&file).unwrap();
     let text = std::fs::read_to_string(&file).unwrap();
@@ -63,6 +68,8 @@ fn sessions_round_trip_events_and_state() {
         assert!((a - b).norm() < 1e-12, "replayed state equals the edited one: {a} vs {b}");
     }
     assert_eq!(replanner.mode.current_step(), planner.mode.current_step());
+    let param = |m: &dyn InteractionMode| m.parameters().into_iter().find(|p| p.name == "cylinder_radius").map(|p| p.value);
+    assert_eq!(param(&*replanner.mode), Some(radius), "the parameter change was replayed");
     assert_eq!(reopened.to_ron().unwrap(), text, "save → open → save is the same file");
     reopened.save(&file).unwrap();
     assert_eq!(std::fs::read_to_string(&file).unwrap(), text);
@@ -106,6 +113,13 @@ fn a_corrupted_session_is_a_located_error_and_the_autosave_is_found() {
         Err(SessionError::Invalid(PlanFailure::Event { index: 0, message, .. })) => assert!(message.contains("unit quaternion"), "{message}"),
         Err(e) => panic!("unexpected error {e}"),
         Ok(_) => panic!("a non-unit quaternion must not load"),
+    }
+    // A parameter the mode refuses is a located error too.
+    let bad_param = text.replacen("events: [", "events: [(time_s: 0.5, set_parameter: Some((\"cfv_radius\", Float(-1.0)))),", 1);
+    match Session::from_str(&bad_param, "bad.ron", &registry) {
+        Err(SessionError::Invalid(PlanFailure::Event { index: 0, message, .. })) => assert!(message.contains("cfv_radius"), "{message}"),
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(_) => panic!("a refused parameter must not load"),
     }
     // Missing files name the path.
     let missing = dir.join("nope.ron");

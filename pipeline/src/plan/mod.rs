@@ -489,7 +489,13 @@ impl Planner {
                     return Err(PlanFailure::Event { file: file.to_owned(), index, time: ev.time_s, message: format!("quat_wxyz has norm {norm}, expected a unit quaternion") });
                 }
             }
-            mode.handle(&ev.to_event(), &ctx).map_err(|e| PlanFailure::Event { file: file.to_owned(), index, time: ev.time_s, message: e.to_string() })?;
+            let event_error = |e: rpar_sdk::ModeError| PlanFailure::Event { file: file.to_owned(), index, time: ev.time_s, message: e.to_string() };
+            match &ev.set_parameter {
+                Some((name, value)) => mode.set_parameter(name, value.clone()).map_err(event_error)?,
+                None => {
+                    mode.handle(&ev.to_event(), &ctx).map_err(event_error)?;
+                }
+            }
         }
         if t.plan.segments < 2 || t.plan.segments > 100_000 {
             let (line, column) = text.find("segments").map(|o| line_col(text, o)).unwrap_or((1, 1));

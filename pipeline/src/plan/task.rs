@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use ron::value::RawValue;
+use rpar_sdk::mode::ParamValue;
 use rpar_sdk::{Frame, Pose, ProbeAction, ProbeEvent};
 use serde::{Deserialize, Serialize};
 
@@ -26,6 +27,10 @@ pub struct ScriptedEvent {
     /// Tip orientation in B as a unit quaternion (w, x, y, z); absent: identity.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub quat_wxyz: Option<(f64, f64, f64, f64)>,
+    /// A mode parameter set at this time (name, value) instead of a probe
+    /// event ([`InteractionMode::set_parameter`](rpar_sdk::InteractionMode::set_parameter)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub set_parameter: Option<(String, ParamValue)>,
 }
 
 impl ScriptedEvent {
@@ -57,7 +62,13 @@ impl ScriptedEvent {
             }),
             action: e.action,
             quat_wxyz: q.filter(|q| q.angle() != 0.0).map(|q| (q.w, q.i, q.j, q.k)),
+            set_parameter: None,
         }
+    }
+
+    /// A parameter change as written in a session.
+    pub fn parameter(time_s: f64, name: &str, value: ParamValue) -> Self {
+        Self { time_s, tip_mm: None, action: None, quat_wxyz: None, set_parameter: Some((name.to_owned(), value)) }
     }
 }
 
