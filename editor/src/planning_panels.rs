@@ -28,6 +28,8 @@ use crate::replan::{PlanOutcome, PlanState};
 use crate::session::EditorSession;
 
 pub use export::{ExportReport, export_current};
+#[cfg(feature = "robot-serial")]
+pub use robot::use_robot_request as robot_request_for;
 pub use simulation::{HintAction, TuningHint, tuning_hints};
 
 /// Every planning panel.

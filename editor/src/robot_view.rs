@@ -20,8 +20,7 @@ impl Plugin for RobotViewPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<RobotConfiguration>()
             .init_resource::<LinkHighlight>()
-            .add_systems(Startup, spawn_link_meshes)
-            .add_systems(Update, (pose_links, colour_links));
+            .add_systems(Update, (spawn_link_meshes, pose_links, colour_links).chain());
         if app.is_plugin_added::<bevy::gizmos::GizmoPlugin>() {
             app.add_systems(Update, draw_skeleton.after(pose_links));
         }
@@ -50,15 +49,29 @@ pub struct RobotLink {
     pub offset: Transform,
 }
 
+/// (Re)builds the link meshes whenever the active robot changes (a session
+/// opened, a modified model applied).
 fn spawn_link_meshes(
     mut commands: Commands,
     providers: Res<Providers>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
+    existing: Query<Entity, With<RobotLink>>,
+    mut shown: Local<Option<usize>>,
+    mut config: ResMut<RobotConfiguration>,
 ) {
+    let current = providers.robot.as_ref().map(|r| std::sync::Arc::as_ptr(r) as *const () as usize);
+    if *shown == current {
+        return;
+    }
+    *shown = current;
+    for e in &existing {
+        commands.entity(e).despawn();
+    }
     let Some(robot) = providers.robot() else {
         return;
     };
+    config.0.clear();
     for geometry in robot.collision_geometry() {
         let Some((mesh, axis_fix)) = shape_mesh(&geometry.shape) else {
             warn!("link {}: shape cannot be drawn", geometry.link);

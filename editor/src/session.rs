@@ -66,6 +66,8 @@ pub struct EditorSession {
     pub save_request: Option<Option<PathBuf>>,
     /// A file to open in place of the current session (e.g. the autosave).
     pub open_request: Option<PathBuf>,
+    /// A robot to plan the session with instead (provider id, options).
+    pub robot_request: Option<(String, std::collections::BTreeMap<String, String>)>,
     registry: Arc<Registry>,
 }
 
@@ -81,28 +83,67 @@ impl EditorSession {
         feedback.path_generation += 1;
     }
 
+    /// Re-opens the session with another robot (`id`, `options`, e.g. a
+    /// `robot/serial-chain` with the `path` of a model saved from the robot
+    /// panel): the same section and events replayed on the new model. On
+    /// failure (the model cannot do what the session did) nothing changes
+    /// and the status says why.
+    pub fn use_robot(&mut self, id: &str, options: std::collections::BTreeMap<String, String>, providers: &mut Providers) -> bool {
+        let Some(session) = &self.session else {
+            self.status = Some("no session is open".into());
+            return false;
+        };
+        let mut task = session.task.clone();
+        task.robot = id.to_owned();
+        task.robot_options = options;
+        let candidate = Session { task, path: session.path.clone() };
+        let text = match candidate.to_ron() {
+            Ok(t) => t,
+            Err(e) => {
+                self.status = Some(format!("robot not applied: {e}"));
+                return false;
+            }
+        };
+        match Session::from_str(&text, "the session with the new robot", &self.registry) {
+            Ok((mut s, planner)) => {
+                s.path = candidate.path;
+                self.install(s, planner, providers);
+                self.dirty = true;
+                self.status = Some(format!("now planning with {id}"));
+                true
+            }
+            Err(e) => {
+                self.status = Some(format!("robot not applied: {e}"));
+                false
+            }
+        }
+    }
+
+    fn install(&mut self, session: Session, planner: rpar_pipeline::plan::Planner, providers: &mut Providers) {
+        let context = planner.plan_context();
+        for (kind, id) in [ProviderKind::Robot, ProviderKind::Mode, ProviderKind::Interpolator, ProviderKind::Optimizer].into_iter().zip(&planner.ids) {
+            if let Ok(id) = rpar_sdk::ProviderId::parse(id) {
+                providers.ids.insert(kind, id);
+            }
+        }
+        providers.robot = Some(planner.robot.clone());
+        providers.interpolator = Some(planner.interpolator.clone());
+        providers.optimizer = Some(planner.optimizer.clone());
+        providers.mode = Some(std::sync::Mutex::new(planner.mode));
+        providers.error = None;
+        self.session = Some(session);
+        self.context = Some(context);
+        self.load_failure = None;
+    }
+
     /// Opens `path` and installs its providers; on failure the present
     /// session stays and [`load_failure`](Self::load_failure) says why.
     pub fn open(&mut self, path: &Path, providers: &mut Providers) -> bool {
         match Session::open(path, &self.registry) {
             Ok((session, planner)) => {
-                let context = planner.plan_context();
-                let ids = &planner.ids;
-                for (kind, id) in [ProviderKind::Robot, ProviderKind::Mode, ProviderKind::Interpolator, ProviderKind::Optimizer].into_iter().zip(ids) {
-                    if let Ok(id) = rpar_sdk::ProviderId::parse(id) {
-                        providers.ids.insert(kind, id);
-                    }
-                }
-                providers.robot = Some(planner.robot.clone());
-                providers.interpolator = Some(planner.interpolator.clone());
-                providers.optimizer = Some(planner.optimizer.clone());
-                providers.mode = Some(std::sync::Mutex::new(planner.mode));
-                providers.error = None;
+                self.install(session, planner, providers);
                 self.status = Some(format!("opened {}", path.display()));
-                self.session = Some(session);
-                self.context = Some(context);
                 self.dirty = false;
-                self.load_failure = None;
                 true
             }
             Err(e) => {
@@ -129,6 +170,7 @@ impl Plugin for SessionPlugin {
             simulate: true,
             save_request: None,
             open_request: None,
+            robot_request: None,
             registry: self.registry.clone(),
         };
         if let Some(path) = &self.task {
@@ -205,6 +247,11 @@ fn save_and_open(
     }
     if let Some(path) = es.open_request.take()
         && es.open(&path, &mut providers)
+    {
+        feedback.path_generation += 1;
+    }
+    if let Some((id, options)) = es.robot_request.take()
+        && es.use_robot(&id, options, &mut providers)
     {
         feedback.path_generation += 1;
     }

@@ -270,3 +270,35 @@ fn a_corrupted_session_reports_and_offers_the_autosave() {
     assert!(h.app.world().resource::<EditorSession>().load_failure.is_none());
     assert_eq!(h.request_points(), points_before);
 }
+
+/// A robot model saved from the robot panel is applied to the live session:
+/// the same events replayed on it; a broken model changes nothing.
+#[cfg(feature = "robot-serial")]
+#[test]
+fn a_saved_robot_model_is_applied_to_the_session() {
+    let text = std::fs::read_to_string(crate::assets::assets_root().join("tasks/case1-pick-and-place.ron")).unwrap();
+    let mut h = Harness::new(&text, "use-robot");
+    let before = h.request_points();
+    let robot_before = h.app.world().resource::<crate::Providers>().robot().unwrap();
+    let model = h.dir.join("my-robot.ron");
+    std::fs::copy(crate::assets::assets_root().join("robots/scorbot-er7/robot.ron"), &model).unwrap();
+    h.app.world_mut().resource_mut::<EditorSession>().robot_request = Some(crate::planning_panels::robot_request_for(&model));
+    h.app.update();
+    let es = h.app.world().resource::<EditorSession>();
+    assert_eq!(es.status.as_deref(), Some("now planning with robot/serial-chain"), "{:?}", es.status);
+    assert_eq!(es.session.as_ref().unwrap().task.robot, "robot/serial-chain");
+    let providers = h.app.world().resource::<crate::Providers>();
+    assert!(!std::sync::Arc::ptr_eq(&providers.robot().unwrap(), &robot_before), "a new robot instance");
+    assert_eq!(providers.id(rpar_sdk::ProviderKind::Robot).map(|i| i.as_str()), Some("robot/serial-chain"));
+    assert_eq!(h.request_points(), before, "the mode state was replayed");
+
+    // A model that does not load: the status says so, the session stays.
+    let broken = h.dir.join("broken.ron");
+    std::fs::write(&broken, "DhRobot(name: ").unwrap();
+    h.app.world_mut().resource_mut::<EditorSession>().robot_request = Some(crate::planning_panels::robot_request_for(&broken));
+    h.app.update();
+    let es = h.app.world().resource::<EditorSession>();
+    assert!(es.status.as_deref().is_some_and(|s| s.starts_with("robot not applied")), "{:?}", es.status);
+    assert_eq!(es.session.as_ref().unwrap().task.robot_options.get("path").map(String::as_str), Some(model.display().to_string().as_str()));
+    assert_eq!(h.request_points(), before);
+}

@@ -53,11 +53,15 @@ pub struct RobotPanel {
     pub urdf_path: String,
     /// The last save/export result.
     pub message: Option<Result<String, String>>,
+    /// The robot.ron last saved, offered to plan the session with.
+    pub saved: Option<std::path::PathBuf>,
+    /// "Use in this session" was pressed: the file to switch to.
+    pub use_request: Option<std::path::PathBuf>,
 }
 
 impl Default for RobotPanel {
     fn default() -> Self {
-        Self { loaded: None, edit: None, ron_path: "robot-modified.ron".into(), urdf_path: "robot-modified.urdf".into(), message: None }
+        Self { loaded: None, edit: None, ron_path: "robot-modified.ron".into(), urdf_path: "robot-modified.urdf".into(), message: None, saved: None, use_request: None }
     }
 }
 
@@ -208,7 +212,15 @@ fn file_actions(ui: &mut egui::Ui, panel: &mut RobotPanel, model: &DhRobotFile, 
     ui.horizontal(|ui| {
         ui.add(egui::TextEdit::singleline(&mut panel.ron_path).desired_width(220.0));
         if ui.add_enabled(valid, egui::Button::new("Save as robot.ron")).clicked() {
-            panel.message = Some(save_description(model, Path::new(panel.ron_path.trim())));
+            let path = Path::new(panel.ron_path.trim()).to_path_buf();
+            let result = save_description(model, &path);
+            panel.saved = result.is_ok().then(|| std::path::absolute(&path).unwrap_or(path));
+            panel.message = Some(result);
+        }
+        if let Some(saved) = panel.saved.clone()
+            && ui.button("Use in this session").on_hover_text("re-open the session with this model (robot/serial-chain); the events are replayed on it").clicked()
+        {
+            panel.use_request = Some(saved);
         }
     });
     ui.horizontal(|ui| {
@@ -246,6 +258,11 @@ pub fn new_robot(template: &DhRobotFile) -> DhRobotFile {
     r.name = "new-robot".into();
     r.joints.truncate(1);
     r
+}
+
+/// The provider and options that plan with a saved robot.ron.
+pub fn use_robot_request(path: &Path) -> (String, std::collections::BTreeMap<String, String>) {
+    ("robot/serial-chain".to_owned(), [("path".to_owned(), path.display().to_string())].into_iter().collect())
 }
 
 fn dh_view(ui: &mut egui::Ui, panel: &mut RobotPanel, file: &Path, loaded: &DhRobotFile) {
@@ -286,7 +303,7 @@ fn dh_view(ui: &mut egui::Ui, panel: &mut RobotPanel, file: &Path, loaded: &DhRo
     if let Err(e) = &validation {
         ui.colored_label(egui::Color32::LIGHT_RED, format!("invalid: {e}"));
     } else if editing {
-        ui.colored_label(egui::Color32::LIGHT_GREEN, "valid — the live session keeps the model it opened with");
+        ui.colored_label(egui::Color32::LIGHT_GREEN, "valid — save it, then \"Use in this session\" to plan with it");
     }
     file_actions(ui, panel, &model, validation.is_ok());
     if editing {
@@ -295,7 +312,10 @@ fn dh_view(ui: &mut egui::Ui, panel: &mut RobotPanel, file: &Path, loaded: &DhRo
 }
 
 /// The robot model window.
-pub fn robot_panel(mut contexts: EguiContexts, mut panel: ResMut<RobotPanel>, providers: Res<Providers>, es: Res<EditorSession>) -> Result {
+pub fn robot_panel(mut contexts: EguiContexts, mut panel: ResMut<RobotPanel>, providers: Res<Providers>, mut es: ResMut<EditorSession>) -> Result {
+    if let Some(path) = panel.use_request.take() {
+        es.robot_request = Some(use_robot_request(&path));
+    }
     let ctx = contexts.ctx_mut()?;
     let Some(robot) = providers.robot() else {
         return Ok(());
