@@ -120,7 +120,9 @@ fn ar_view_overlays_the_base_within_two_pixels() {
     let png = dir.join("edit-ar.png");
     let _ = std::fs::remove_file(&png);
     let out = rpar()
-        .args(["edit", "--hide-panels", "--size", "1024x768", "--screenshot-frame", "40", "--screenshot"])
+        // No task: the case study's obstacle stands between the camera and
+        // the base; the test is about where the base lands.
+        .args(["edit", "--no-task", "--hide-panels", "--size", "1024x768", "--screenshot-frame", "40", "--screenshot"])
         .arg(&png)
         .env("RPAR_AUTOSAVE_DIR", dir.join("autosave"))
         .output()
@@ -140,10 +142,20 @@ fn ar_view_overlays_the_base_within_two_pixels() {
         .filter(|(_, p)| p[0] > 200 && p[1] < 70 && (80..=180).contains(&p[2]))
         .map(|(i, _)| ((i % w as usize) as f64, (i / w as usize) as f64))
         .collect();
+    // Antialiased edges where a red and a blue line meet can take the same
+    // colour: keep the pixels near the median of all matches (the cross).
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    assert!(!marker.is_empty(), "base marker not visible");
+    let (mu, mv) = (median(marker.iter().map(|p| p.0).collect()), median(marker.iter().map(|p| p.1).collect()));
+    let marker: Vec<(f64, f64)> = marker.into_iter().filter(|p| (p.0 - mu).abs() <= 25.0 && (p.1 - mv).abs() <= 25.0).collect();
     assert!(marker.len() > 20, "base marker not visible ({} pixels)", marker.len());
     let n = marker.len() as f64;
     let (cu, cv) = marker.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0 / n, a.1 + p.1 / n));
     let err = ((cu - u).powi(2) + (cv - v).powi(2)).sqrt();
+    eprintln!("base marker at ({cu:.2}, {cv:.2}), projected base at ({u:.2}, {v:.2}): {err:.2} px");
     assert!(err <= 2.0, "base marker at ({cu:.2}, {cv:.2}), projected base at ({u:.2}, {v:.2}): {err:.2} px");
     // The camera image is the background: not the plain clear colour.
     let background = pixels.iter().filter(|p| p[0] == 28 && p[1] == 31 && p[2] == 36).count();
