@@ -95,9 +95,28 @@ fn frame_budget(c: &mut Criterion) {
     }
 }
 
+/// Building the union surface of the dense CFV (done once per CFV change,
+/// on the frame the CFV changes).
+fn cfv_surface(c: &mut Criterion) {
+    let (task, n) = task_with_dense_cfv();
+    let start = task.find("centres_mm: [").unwrap() + "centres_mm: [".len();
+    let end = start + task[start..].find(']').unwrap();
+    let centres: Vec<Point3<f64>> = task[start..end]
+        .split("),")
+        .filter_map(|t| {
+            let v: Vec<f64> = t.trim_matches(|ch| ch == '(' || ch == ')').split(',').filter_map(|x| x.parse().ok()).collect();
+            (v.len() == 3).then(|| Point3::new(v[0] * 1e-3, v[1] * 1e-3, v[2] * 1e-3))
+        })
+        .collect();
+    assert_eq!(centres.len(), n);
+    c.bench_function(&format!("CFV union surface, {n} spheres, r0 = 45 mm"), |b| {
+        b.iter(|| rpar_editor::cfv_surface::union_surface(&centres, 0.045, 0.045 / 2.5).unwrap().triangles.len())
+    });
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30);
-    targets = frame_budget
+    targets = frame_budget, cfv_surface
 }
 criterion_main!(benches);
