@@ -30,7 +30,7 @@ use crate::session::EditorSession;
 pub use export::{ExportReport, export_current};
 #[cfg(feature = "robot-serial")]
 pub use robot::use_robot_request as robot_request_for;
-pub use simulation::{HintAction, TuningHint, tuning_hints};
+pub use simulation::{HintAction, TuningHint, loop_hint, tuning_hints};
 
 /// Every planning panel.
 pub struct PlanningPanelsPlugin;

@@ -33,6 +33,8 @@ pub struct PlanOutcome {
     pub ladder: Vec<(f64, Result<Trajectory, String>)>,
     /// Wall time of the job (ms).
     pub compute_ms: f64,
+    /// The §4.5.3 loop, run when the simulation at the task's κ halted.
+    pub tuning: Option<Arc<rpar_pipeline::TuningReport>>,
 }
 
 impl std::fmt::Debug for PlanOutcome {

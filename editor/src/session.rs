@@ -319,6 +319,11 @@ pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: b
             None => "no joint path (IK failed)".to_owned(),
         },
     };
+    // A halt: what the §4.5.3 loop would do, offered to the user (never applied silently).
+    let tuning = match &replan.plan {
+        Some((jp, _, Some(sim))) if sim.halt.is_some() && context.task.sim.tuning.enabled => context.tune(jp).ok().map(Arc::new),
+        _ => None,
+    };
     let duration = replan.plan.as_ref().map(|(_, t, _)| t.duration);
-    Ok(PlanOutcome { summary, duration, replan: Some(Arc::new(replan)), ladder: rungs, compute_ms: t0.elapsed().as_secs_f64() * 1e3 })
+    Ok(PlanOutcome { summary, duration, replan: Some(Arc::new(replan)), ladder: rungs, compute_ms: t0.elapsed().as_secs_f64() * 1e3, tuning })
 }

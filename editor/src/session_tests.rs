@@ -181,6 +181,12 @@ fn a_full_pick_and_place_session() {
     if let Some(halt) = &sim.halt {
         assert!(outcome.summary.contains("simulation halted"), "{}", outcome.summary);
         assert!(halt.mu > 1.0);
+        // The §4.5.3 loop ran in the background and found what completes.
+        let tuning = outcome.tuning.as_ref().expect("the loop ran on the halt");
+        let tuned = tuning.tuned.as_ref().expect("the loop found a trajectory that completes");
+        assert!(tuned.report.completed() && tuned.report.max_mu() <= 1.0);
+        let hint = crate::planning_panels::loop_hint(tuning);
+        assert!(hint.text.contains(&format!("κ_τ = {}", tuned.kappa_tau)), "{}", hint.text);
     }
     h.press(KeyCode::PageDown);
     assert_eq!(h.step(), 4, "{:?}", h.last_error());

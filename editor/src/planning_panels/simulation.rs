@@ -39,6 +39,8 @@ pub enum HintAction {
     SetGains(Gains),
     /// Re-plan with this κ_τ.
     SetKappaTau(f64),
+    /// Both: what the §4.5.3 loop found.
+    SetKappaAndGains(f64, Gains),
 }
 
 /// One tuning hint (§4.5.2–4.5.3).
@@ -59,6 +61,26 @@ impl TuningHint {
 
     fn warn(text: String, action: Option<HintAction>) -> Self {
         Self { warning: true, text, action }
+    }
+}
+
+/// What the §4.5.3 loop (run in the background when the simulation halts)
+/// found: the κ_τ and gains of the first attempt that completes, or that
+/// none of its attempts did.
+pub fn loop_hint(report: &rpar_pipeline::TuningReport) -> TuningHint {
+    match &report.tuned {
+        Some(t) => TuningHint::warn(
+            format!(
+                "§4.5.3 loop: completes at κ_τ = {} (T = {:.3} s, max m_u {:.3}) with Kp {:?}, Kd {:?}",
+                t.kappa_tau,
+                t.trajectory.duration,
+                t.report.max_mu(),
+                t.gains.kp.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>(),
+                t.gains.kd.iter().map(|v| (v * 100.0).round() / 100.0).collect::<Vec<_>>()
+            ),
+            Some(HintAction::SetKappaAndGains(t.kappa_tau, t.gains.clone())),
+        ),
+        None => TuningHint::warn(format!("§4.5.3 loop: none of its {} attempts completes; lower the speed (κ) or raise the gains by hand", report.attempts.len()), None),
     }
 }
 
@@ -269,10 +291,14 @@ fn hints_list(ui: &mut egui::Ui, hints: &[TuningHint], kappa_v: f64, enabled: bo
             if let Some(a) = &h.action
                 && ui.add_enabled(enabled, egui::Button::new("apply")).clicked()
             {
-                actions.0.push(match a {
-                    HintAction::SetGains(g) => PanelAction::SetGains { kp: g.kp.clone(), kd: g.kd.clone() },
-                    HintAction::SetKappaTau(k) => PanelAction::SetKappa { tau: *k, v: kappa_v },
-                });
+                match a {
+                    HintAction::SetGains(g) => actions.0.push(PanelAction::SetGains { kp: g.kp.clone(), kd: g.kd.clone() }),
+                    HintAction::SetKappaTau(k) => actions.0.push(PanelAction::SetKappa { tau: *k, v: kappa_v }),
+                    HintAction::SetKappaAndGains(k, g) => {
+                        actions.0.push(PanelAction::SetGains { kp: g.kp.clone(), kd: g.kd.clone() });
+                        actions.0.push(PanelAction::SetKappa { tau: *k, v: kappa_v });
+                    }
+                }
             }
         });
     }
@@ -352,7 +378,13 @@ fn simulation_contents(ui: &mut egui::Ui, es: &EditorSession, state: &PlanState,
         }
         mu_plot(ui, report, playback.time);
         ui.strong("Tuning hints (§4.5.2)");
-        hints_list(ui, &tuning_hints(report, &gains, session.task.plan.kappa_tau), session.task.plan.kappa_v, current, actions);
+        let mut hints = tuning_hints(report, &gains, session.task.plan.kappa_tau);
+        if report.halt.is_some()
+            && let Some(t) = outcome.tuning.as_deref()
+        {
+            hints.insert(0, loop_hint(t));
+        }
+        hints_list(ui, &hints, session.task.plan.kappa_v, current, actions);
     });
 }
 

@@ -404,6 +404,23 @@ impl PlanContext {
     pub fn simulate(&self, traj: &Trajectory) -> Result<SimReport, PlanFailure> {
         simulate_trajectory(&*self.robot, traj, self.robot.limits(), &self.sim_config()).map_err(|e| stage("simulate")(&e))
     }
+
+    /// The §4.5.3 loop on `jp` (thesis ladder unless the task gives one):
+    /// simulate, adjust the gains of the halting joint up to k times, then
+    /// re-plan with the next larger κ_τ.
+    pub fn tune(&self, jp: &JointPath) -> Result<TuningReport, PlanFailure> {
+        let t = &self.task.sim.tuning;
+        let mut config = TuningConfig {
+            params: OptimizerParams { kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() },
+            tries_per_kappa: t.tries_per_kappa,
+            sim: self.sim_config(),
+            ..TuningConfig::default()
+        };
+        if let Some(l) = &t.kappa_ladder {
+            config.kappa_ladder = l.clone();
+        }
+        tune(&*self.robot, &*self.optimizer, jp, self.robot.limits(), &config).map_err(|e| stage("tune")(&e))
+    }
 }
 
 /// The registry of every built-in provider the pipeline links.
@@ -565,21 +582,9 @@ impl Planner {
         self.plan_context().sim_config()
     }
 
-    /// The §4.5.3 loop on `jp` (thesis ladder unless the task gives one):
-    /// simulate, adjust the gains of the halting joint up to k times, then
-    /// re-plan with the next larger κ_τ.
+    /// The §4.5.3 loop (see [`PlanContext::tune`]).
     pub fn tune(&self, jp: &JointPath) -> Result<TuningReport, PlanFailure> {
-        let t = &self.task.sim.tuning;
-        let mut config = TuningConfig {
-            params: OptimizerParams { kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() },
-            tries_per_kappa: t.tries_per_kappa,
-            sim: self.sim_config(),
-            ..TuningConfig::default()
-        };
-        if let Some(l) = &t.kappa_ladder {
-            config.kappa_ladder = l.clone();
-        }
-        tune(&*self.robot, &*self.optimizer, jp, self.robot.limits(), &config).map_err(|e| stage("tune")(&e))
+        self.plan_context().tune(jp)
     }
 
     fn issues(&self, r: &Replan) -> Vec<IssueReport> {
