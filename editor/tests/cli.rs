@@ -396,7 +396,6 @@ mod track {
 #[cfg(feature = "tracker-markercube")]
 mod calibrate {
     use super::rpar;
-    use nalgebra::{Point3, UnitQuaternion, Vector3};
     use rpar_tracker_markercube::StereoRig;
     use rpar_tracker_markercube::charuco::{BoardRenderOptions, CharucoBoardSpec, CharucoRenderer};
     use rpar_tracker_markercube::sources::write_image;
@@ -413,25 +412,8 @@ mod calibrate {
         let truth = StereoRig::bumblebee2_like();
         let board = CharucoBoardSpec::from_cli("7x5", 40.0, 30.0, "DICT_4X4_50").unwrap();
         let renderer = CharucoRenderer::new(truth.clone(), &board, 64).unwrap();
-        let deg = f64::to_radians;
-        let views: [(f64, f64, f64, f64, f64, f64); 12] = [
-            (0.0, 0.0, 0.55, 0.0, 0.0, 0.0),
-            (-0.30, -0.22, 0.62, 25.0, -30.0, 5.0),
-            (0.30, -0.22, 0.62, 25.0, 30.0, -8.0),
-            (-0.30, 0.22, 0.62, -25.0, -30.0, 10.0),
-            (0.30, 0.22, 0.62, -25.0, 30.0, -5.0),
-            (0.0, -0.25, 0.70, 40.0, 0.0, 0.0),
-            (0.0, 0.25, 0.70, -40.0, 0.0, 15.0),
-            (-0.33, 0.0, 0.70, 0.0, -40.0, 0.0),
-            (0.33, 0.0, 0.70, 0.0, 40.0, -12.0),
-            (0.0, 0.0, 0.80, 15.0, 15.0, 30.0),
-            (-0.38, -0.28, 0.78, 10.0, 25.0, 0.0),
-            (0.38, 0.28, 0.78, -10.0, -25.0, 0.0),
-        ];
-        for (i, &(x, y, z, a, b, c)) in views.iter().enumerate() {
-            let centre = Point3::from(Vector3::new(0.06 + x * z, y * z, z));
-            let pose = renderer.facing_pose(centre, UnitQuaternion::from_euler_angles(deg(a), deg(b), deg(c)));
-            let [l, r] = renderer.render(&pose, &BoardRenderOptions::default(), 7 + i as u64).unwrap();
+        for (i, pose) in renderer.calibration_poses(0.12).iter().take(12).enumerate() {
+            let [l, r] = renderer.render(pose, &BoardRenderOptions::default(), 7 + i as u64).unwrap();
             write_image(&ld.join(format!("{i:02}.png")), &l).unwrap();
             write_image(&rd.join(format!("{i:02}.png")), &r).unwrap();
         }

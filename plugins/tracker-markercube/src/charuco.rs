@@ -536,6 +536,40 @@ impl CharucoRenderer {
         Isometry3::from_parts((centre.coords - rot * c_b).into(), rot)
     }
 
+    /// A calibration session's worth of board poses `T_C_B` for a rig with
+    /// baseline along x (`baseline_m`): board centres spread over the view
+    /// of both cameras, 0.5–0.8 m away, tilted up to 40° about varied axes
+    /// (16 poses; take fewer for a quicker session).
+    pub fn calibration_poses(&self, baseline_m: f64) -> Vec<Isometry3<f64>> {
+        let mid = Vector3::new(0.5 * baseline_m, 0.0, 0.0);
+        let deg = f64::to_radians;
+        // (normalised x, normalised y, depth, roll, pitch, yaw) relative to the rig's midpoint.
+        const LIST: [(f64, f64, f64, f64, f64, f64); 16] = [
+            (0.0, 0.0, 0.55, 0.0, 0.0, 0.0),
+            (-0.30, -0.22, 0.62, 25.0, -30.0, 5.0),
+            (0.30, -0.22, 0.62, 25.0, 30.0, -8.0),
+            (-0.30, 0.22, 0.62, -25.0, -30.0, 10.0),
+            (0.30, 0.22, 0.62, -25.0, 30.0, -5.0),
+            (0.0, -0.25, 0.70, 40.0, 0.0, 0.0),
+            (0.0, 0.25, 0.70, -40.0, 0.0, 15.0),
+            (-0.33, 0.0, 0.70, 0.0, -40.0, 0.0),
+            (0.33, 0.0, 0.70, 0.0, 40.0, -12.0),
+            (0.0, 0.0, 0.80, 15.0, 15.0, 30.0),
+            (-0.15, 0.10, 0.50, -20.0, 20.0, -20.0),
+            (0.15, -0.10, 0.50, 20.0, -20.0, 20.0),
+            (-0.38, -0.28, 0.78, 10.0, 25.0, 0.0),
+            (0.38, 0.28, 0.78, -10.0, -25.0, 0.0),
+            (0.38, -0.28, 0.78, 30.0, 0.0, 8.0),
+            (-0.38, 0.28, 0.78, -30.0, 0.0, -8.0),
+        ];
+        LIST.iter()
+            .map(|&(x, y, z, a, b, c)| {
+                let centre = Point3::from(mid + Vector3::new(x * z, y * z, z));
+                self.facing_pose(centre, nalgebra::UnitQuaternion::from_euler_angles(deg(a), deg(b), deg(c)))
+            })
+            .collect()
+    }
+
     /// Reflectance-like grey value in [0, 1] of board point `(x, y)` (m, frame B);
     /// `None` off the paper.
     fn sample(&self, x: f64, y: f64, margin: f64) -> Option<f32> {

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 use std::time::Instant;
 
-use nalgebra::{Isometry3, Point2, Point3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point2, Rotation3};
 use opencv::core::{CV_8UC1, Mat, Scalar};
 use opencv::prelude::*;
 use rpar_tracker_markercube::camera::CameraModel;
@@ -56,36 +56,9 @@ fn mat(rig: &StereoRig, data: &[u8]) -> Mat {
     Mat::new_rows_cols_with_data(rig.image_height as i32, rig.image_width as i32, data).expect("mat").try_clone().expect("clone")
 }
 
-/// Board poses `T_C_B`: centres spread over the view of both cameras, 0.5–0.8 m
-/// away, tilted up to 40° about varied axes.
+/// Board poses `T_C_B` (the renderer's calibration set for a 120 mm baseline).
 fn poses(r: &CharucoRenderer) -> Vec<Isometry3<f64>> {
-    let mid = Vector3::new(0.06, 0.0, 0.0);
-    let deg = f64::to_radians;
-    // (normalised x, normalised y, depth, roll, pitch, yaw) relative to the rig's midpoint.
-    let list: [(f64, f64, f64, f64, f64, f64); 16] = [
-        (0.0, 0.0, 0.55, 0.0, 0.0, 0.0),
-        (-0.30, -0.22, 0.62, 25.0, -30.0, 5.0),
-        (0.30, -0.22, 0.62, 25.0, 30.0, -8.0),
-        (-0.30, 0.22, 0.62, -25.0, -30.0, 10.0),
-        (0.30, 0.22, 0.62, -25.0, 30.0, -5.0),
-        (0.0, -0.25, 0.70, 40.0, 0.0, 0.0),
-        (0.0, 0.25, 0.70, -40.0, 0.0, 15.0),
-        (-0.33, 0.0, 0.70, 0.0, -40.0, 0.0),
-        (0.33, 0.0, 0.70, 0.0, 40.0, -12.0),
-        (0.0, 0.0, 0.80, 15.0, 15.0, 30.0),
-        (-0.15, 0.10, 0.50, -20.0, 20.0, -20.0),
-        (0.15, -0.10, 0.50, 20.0, -20.0, 20.0),
-        (-0.38, -0.28, 0.78, 10.0, 25.0, 0.0),
-        (0.38, 0.28, 0.78, -10.0, -25.0, 0.0),
-        (0.38, -0.28, 0.78, 30.0, 0.0, 8.0),
-        (-0.38, 0.28, 0.78, -30.0, 0.0, -8.0),
-    ];
-    list.iter()
-        .map(|&(x, y, z, a, b, c)| {
-            let centre = Point3::from(mid + Vector3::new(x * z, y * z, z));
-            r.facing_pose(centre, UnitQuaternion::from_euler_angles(deg(a), deg(b), deg(c)))
-        })
-        .collect()
+    r.calibration_poses(0.12)
 }
 
 fn dataset() -> &'static Dataset {
