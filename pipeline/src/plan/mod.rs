@@ -424,6 +424,7 @@ impl PlanContext {
 }
 
 /// The registry of every built-in provider the pipeline links.
+#[cfg(feature = "builtins")]
 pub fn builtin_registry(assets_root: &Path) -> Registry {
     let mut r = Registry::new();
     let robot = rpar_robot_serial::RobotSerialPlugin::new(assets_root);
@@ -458,6 +459,7 @@ fn segment_of(stamps: &[f64], s: f64) -> usize {
 impl Planner {
     /// Reads and validates a task file, creates the providers, loads the mode
     /// section and replays the events.
+    #[cfg(feature = "builtins")]
     pub fn from_task(task_path: &Path, assets_root: &Path) -> Result<Self, PlanFailure> {
         let file = task_path.display().to_string();
         let text = std::fs::read_to_string(task_path).map_err(|source| PlanFailure::Io { path: file.clone(), source })?;
@@ -465,6 +467,7 @@ impl Planner {
     }
 
     /// As [`from_task`](Self::from_task), from the file's text.
+    #[cfg(feature = "builtins")]
     pub fn from_task_str(text: &str, file: &str, assets_root: &Path) -> Result<Self, PlanFailure> {
         Self::from_task_with(text, file, &builtin_registry(assets_root))
     }
@@ -647,6 +650,7 @@ fn table_max(t: &rpar_sdk::JointTable) -> f64 {
 /// `assets_root` is the folder holding `robots/`. When the path fails the
 /// mode's checks, `report.json` (with the checks) is still written and
 /// [`PlanFailure::Checks`] names every offending segment.
+#[cfg(feature = "builtins")]
 pub fn run_plan(task_path: &Path, out_dir: &Path, assets_root: &Path) -> Result<PlanReport, PlanFailure> {
     let planner = Planner::from_task(task_path, assets_root)?;
     run_planner(&planner, out_dir)
