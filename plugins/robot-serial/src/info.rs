@@ -31,17 +31,17 @@ pub fn resolve_robot_spec(spec: &str, assets_root: &Path) -> Result<PathBuf, Mod
     if p.is_file() {
         return Ok(p.to_owned());
     }
-    if p.is_dir() {
-        if let Some(f) = folder_file(p) {
-            return Ok(f);
-        }
+    if p.is_dir()
+        && let Some(f) = folder_file(p)
+    {
+        return Ok(f);
     }
     let preset = assets_root.join("robots").join(spec);
     let id_ok = !spec.is_empty() && spec.bytes().all(|b| b.is_ascii_alphanumeric() || b"-_.".contains(&b)) && spec != "." && spec != "..";
-    if id_ok {
-        if let Some(f) = folder_file(&preset) {
-            return Ok(f);
-        }
+    if id_ok
+        && let Some(f) = folder_file(&preset)
+    {
+        return Ok(f);
     }
     Err(ModelError::UnknownRobot { spec: spec.to_owned(), known: preset_ids(assets_root).join(", ") })
 }

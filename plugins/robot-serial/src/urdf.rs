@@ -152,10 +152,10 @@ impl Builder<'_> {
                     }
                 }
             }
-            if body > 0 {
-                if let Some(e) = elements.last_mut() {
-                    e.inertia = inertia;
-                }
+            if body > 0
+                && let Some(e) = elements.last_mut()
+            {
+                e.inertia = inertia;
             }
             let Some((j, jt)) = next else {
                 if let Some(f) = flange_here {

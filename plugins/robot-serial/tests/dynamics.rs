@@ -160,8 +160,8 @@ fn path_dynamics_reproduces_rne_along_a_path() {
             // And agrees with the SDK's three-pass default formulation.
             let mut m = vec![0.0; n];
             robot.rnea(&q, &vec![0.0; n], &dq, DynamicsTerms::INERTIAL, &mut m).expect("rne");
-            for i in 0..n {
-                assert!((m[i] - pd.m[i]).abs() < 1e-12);
+            for (mi, pdm) in m.iter().zip(&pd.m) {
+                assert!((mi - pdm).abs() < 1e-12);
             }
         }
     }

@@ -232,6 +232,9 @@ fn intersect_lines(a: Line, b: Line) -> Option<Vector2<f64>> {
     m.try_inverse().map(|inv| inv * Vector2::new(a.c, b.c))
 }
 
+/// Refined corners: pixels, undistorted normalised coordinates, edge RMS (px).
+type RefinedCorners = ([Point2<f64>; 4], [Vector2<f64>; 4], f64);
+
 /// One refinement pass; `None` when an edge cannot be fitted.
 fn refine_once(
     view: &GreyView<'_>,
@@ -239,7 +242,7 @@ fn refine_once(
     quad: &[Point2<f64>; 4],
     bits: usize,
     fine: bool,
-) -> Option<([Point2<f64>; 4], [Vector2<f64>; 4], f64)> {
+) -> Option<RefinedCorners> {
     let centroid = Point2::from((quad[0].coords + quad[1].coords + quad[2].coords + quad[3].coords) / 4.0);
     let cells = (bits + 2) as f64;
     let f = cam.focal();

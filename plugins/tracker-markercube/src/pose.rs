@@ -229,10 +229,10 @@ impl CubePoseEstimator {
             return est;
         }
         let mut candidates: Vec<Isometry3<f64>> = Vec::new();
-        if model_pts.len() >= 4 {
-            if let Some((p, _)) = robust_kabsch(&model_pts, &meas_pts, 0.003) {
-                candidates.push(p);
-            }
+        if model_pts.len() >= 4
+            && let Some((p, _)) = robust_kabsch(&model_pts, &meas_pts, 0.003)
+        {
+            candidates.push(p);
         }
         let mono_only = candidates.is_empty();
         if mono_only {
@@ -257,7 +257,7 @@ impl CubePoseEstimator {
         let mut scored: Vec<(f64, Isometry3<f64>)> = candidates.iter().map(|c| (score(c), *c)).collect();
         scored.sort_by(|a, b| a.0.total_cmp(&b.0));
         let Some(&(_, init)) = scored.first() else { return est };
-        let Some(mut refined) = self.refine_with_outliers(&mut obs, &init) else { return est };
+        let Some(refined) = self.refine_with_outliers(&mut obs, &init) else { return est };
         // Planar-flip ambiguity: with a single marker in a single view, the
         // two IPPE branches can both fit; accept only a clear winner.
         let views: std::collections::BTreeSet<(usize, i32)> = obs.iter().map(|o| (o.side.index(), o.marker)).collect();
@@ -267,13 +267,22 @@ impl CubePoseEstimator {
                 if alt.rotation.angle_to(&refined.pose.rotation) < 0.17 {
                     continue;
                 }
-                if let Some(r) = refine_pose(&self.rig, &obs, alt, self.options.iterations, self.options.huber_px) {
-                    if r.rms_px < 2.0 * best_rms.max(0.05) {
-                        return est; // ambiguous
-                    }
+                if let Some(r) = refine_pose(&self.rig, &obs, alt, self.options.iterations, self.options.huber_px)
+                    && r.rms_px < 2.0 * best_rms.max(0.05)
+                {
+                    return est; // ambiguous
                 }
             }
         }
+        // The same ambiguity with a single marker seen by both cameras: the
+        // 120 mm baseline hardly separates the two branches at 1–1.5 m, the
+        // Kabsch pose of one triangulated square is only as good as its four
+        // depths, and a view may have been dropped as an outlier above.
+        // Refine both IPPE branches of every view of that marker over the
+        // kept observations, keep the best, and accept only a clear winner.
+        let Some(mut refined) = self.resolve_single_marker_flip(&obs, &est.detections, refined) else {
+            return est; // ambiguous
+        };
         if !(refined.rms_px <= self.options.max_rms_px) {
             return est;
         }
@@ -308,6 +317,52 @@ impl CubePoseEstimator {
         refined.pose.rotation.renormalize();
         est.pose = Some(refined.pose);
         est
+    }
+
+    /// For observations of a single marker detected by both cameras, the
+    /// best of `refined` and both IPPE branches of each view of that marker,
+    /// each refined over `obs` (both views); `None` when a clearly different
+    /// rotation (the planar flip) fits nearly as well (RMS below twice the
+    /// best), or when one of the two views was dropped as an outlier. More
+    /// than one marker, or a marker seen by one camera only: `refined` unchanged.
+    fn resolve_single_marker_flip(&self, obs: &[Observation], dets: &[Vec<Detection>; 2], refined: Refined) -> Option<Refined> {
+        let id = obs.first()?.marker;
+        if obs.iter().any(|o| o.marker != id) {
+            return Some(refined);
+        }
+        // Seen by one camera only: the single-view check above handled it.
+        if !Side::BOTH.iter().all(|s| dets[s.index()].iter().any(|d| d.id == id)) {
+            return Some(refined);
+        }
+        // Both views saw it but one was dropped as an outlier: the views
+        // disagree and nothing tells which one is right.
+        if !Side::BOTH.iter().all(|s| obs.iter().any(|o| o.side == *s)) {
+            return None;
+        }
+        let m = self.cube.marker(id)?;
+        let local = local_square(m.side);
+        let o = &self.options;
+        let mut fits = vec![refined];
+        for side in Side::BOTH {
+            for d in dets[side.index()].iter().filter(|d| d.id == id) {
+                let Ok(sols) = ippe(&local, &d.normalized) else { continue };
+                for (t_cam_m, _) in sols {
+                    let t_cam_t = t_cam_m * m.pose.inverse();
+                    let t_c_t = match side {
+                        Side::Left => t_cam_t,
+                        Side::Right => self.rig.right_from_left().inverse() * t_cam_t,
+                    };
+                    if let Some(r) = refine_pose(&self.rig, obs, &t_c_t, o.iterations, o.huber_px) {
+                        fits.push(r);
+                    }
+                }
+            }
+        }
+        let best = fits.iter().enumerate().min_by(|a, b| a.1.rms_px.total_cmp(&b.1.rms_px)).map(|(k, _)| k)?;
+        let best = fits.swap_remove(best);
+        let limit = 2.0 * best.rms_px.max(0.05);
+        let ambiguous = fits.iter().any(|r| r.pose.rotation.angle_to(&best.pose.rotation) >= 0.17 && r.rms_px < limit);
+        (!ambiguous).then_some(best)
     }
 
     /// Refines, then drops markers whose own RMS error is an outlier and refines again.

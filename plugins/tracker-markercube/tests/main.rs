@@ -4,5 +4,6 @@ mod accuracy;
 mod calibration;
 mod charuco;
 mod errors;
+mod flip;
 mod replay;
 mod tracking;
