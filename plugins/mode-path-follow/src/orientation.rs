@@ -49,7 +49,8 @@ impl ArmPlane {
     pub fn axes(&self, p: &Point3<f64>) -> Result<(Vector3<f64>, Vector3<f64>), PathFollowError> {
         let p0 = self.base.inverse_transform_point(p);
         let r = p0.x.hypot(p0.y);
-        if !(r > self.delta_k.abs() + 1e-9) {
+        // NaN-safe: a non-finite radius is refused as well.
+        if r.is_nan() || r <= self.delta_k.abs() + 1e-9 {
             return Err(PathFollowError::Degenerate(format!(
                 "point {:.3?} is {r:.4} m from the base axis, inside the shoulder-offset cylinder",
                 p.coords.as_slice()

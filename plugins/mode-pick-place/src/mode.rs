@@ -86,9 +86,12 @@ pub struct PickPlaceMode {
     tip: Option<Point3<f64>>,
     /// Stride between samples that get CFV/collision checks (IK runs on all).
     check_stride: usize,
-    /// The obstacles as drawable meshes (name, vertices in B, triangles).
-    obstacle_meshes: Vec<(String, Vec<Point3<f64>>, Vec<[u32; 3]>)>,
+    /// The obstacles as drawable meshes.
+    obstacle_meshes: Vec<ObstacleMesh>,
 }
+
+/// An obstacle's name, vertices in B and triangles, for the overlay.
+type ObstacleMesh = (String, Vec<Point3<f64>>, Vec<[u32; 3]>);
 
 impl Default for PickPlaceMode {
     fn default() -> Self {
