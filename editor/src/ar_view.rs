@@ -178,11 +178,15 @@ fn poll_camera_view(
     ar.sequence = Some(view.sequence);
     ar.size = (view.width, view.height);
     ar.intrinsics = Some(view.intrinsics);
-    let reused = match (&ar.image, size_changed) {
-        (Some(h), false) => images.get_mut(h).map(|mut image| image.data = Some(rgba.clone())).is_some(),
-        _ => false,
-    };
-    if !reused {
+    // Same size: the new pixels go into the existing texture.
+    let mut pixels = Some(rgba);
+    if !size_changed
+        && let Some(h) = &ar.image
+        && let Some(mut image) = images.get_mut(h)
+    {
+        image.data = pixels.take();
+    }
+    if let Some(rgba) = pixels {
         let extent = Extent3d { width: view.width, height: view.height, depth_or_array_layers: 1 };
         let image = Image::new(extent, TextureDimension::D2, rgba, TextureFormat::Rgba8UnormSrgb, RenderAssetUsages::default());
         ar.image = Some(images.add(image));

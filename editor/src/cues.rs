@@ -111,7 +111,7 @@ fn path_issue_tooltip(
         .iter()
         .zip(&replan.samples.s)
         .filter_map(|(p, &s)| {
-            let issue = replan.samples.issues.iter().find(|i| s >= i.s_start - 1e-12 && s <= i.s_end + 1e-12)?;
+            let issue = replan.samples.issues.iter().find(|i| i.covers(s))?;
             let px = cam.world_to_viewport(transform, frames::vector(&p.translation())).ok()?;
             let d = px.distance(cursor);
             (d <= HOVER_PX).then_some((d, s, issue))

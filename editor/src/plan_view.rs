@@ -206,17 +206,35 @@ pub fn follow_probe(robot: &dyn RobotModel, tip: &Point3<f64>, config: &mut Robo
     }
 }
 
-fn ee_trace(robot: &dyn RobotModel, rows: &rpar_sdk::JointTable, upto: usize, max_points: usize) -> Vec<Vec3> {
-    let n = rows.rows().min(upto);
-    let stride = (n / max_points.max(1)).max(1);
-    (0..n)
-        .step_by(stride)
-        .filter_map(|i| robot.fk(rows.row(i)).ok())
-        .map(|p| frames::vector(&p.end_effector.translation.vector))
-        .collect()
+/// The end-effector at every row of a joint table (`None` where FK fails).
+fn ee_points(robot: &dyn RobotModel, rows: &rpar_sdk::JointTable) -> Vec<Option<Vec3>> {
+    (0..rows.rows()).map(|i| robot.fk(rows.row(i)).ok().map(|p| frames::vector(&p.end_effector.translation.vector))).collect()
 }
 
-fn draw_plan(mut gizmos: Gizmos, providers: Res<Providers>, state: Res<PlanState>, playback: Res<Playback>, rendering: Res<TraceRendering>) {
+/// At most about `max_points` of the first `upto` points, evenly strided.
+fn ee_trace(points: &[Option<Vec3>], upto: usize, max_points: usize) -> Vec<Vec3> {
+    let n = points.len().min(upto);
+    let stride = (n / max_points.max(1)).max(1);
+    points[..n].iter().step_by(stride).filter_map(|p| *p).collect()
+}
+
+/// The EE traces of the result drawn, computed once per result (not per frame).
+#[derive(Default)]
+struct TraceCache {
+    /// Which result and robot they belong to.
+    key: Option<(usize, usize)>,
+    planned: Vec<Option<Vec3>>,
+    simulated: Vec<Option<Vec3>>,
+}
+
+fn draw_plan(
+    mut gizmos: Gizmos,
+    providers: Res<Providers>,
+    state: Res<PlanState>,
+    playback: Res<Playback>,
+    rendering: Res<TraceRendering>,
+    mut traces: Local<TraceCache>,
+) {
     // A result for an older request is drawn grey: never as current.
     if state.current.is_none()
         && let Some((_, Ok(old))) = &state.previous
@@ -232,7 +250,7 @@ fn draw_plan(mut gizmos: Gizmos, providers: Res<Providers>, state: Res<PlanState
     };
     // The path, red on every stretch with a check issue.
     let issues = &replan.samples.issues;
-    let bad = |s: f64| issues.iter().any(|i| s >= i.s_start - 1e-12 && s <= i.s_end + 1e-12);
+    let bad = |s: f64| issues.iter().any(|i| i.covers(s));
     for (k, w) in replan.samples.poses.windows(2).enumerate() {
         let s = replan.samples.s.get(k).copied().unwrap_or(0.0);
         let c = if bad(s) { css::RED } else { css::LIME };
@@ -242,15 +260,23 @@ fn draw_plan(mut gizmos: Gizmos, providers: Res<Providers>, state: Res<PlanState
         return;
     };
     draw_self_collision(&mut gizmos, robot.as_ref(), replan);
-    if let Some(traj) = outcome.trajectory() {
-        gizmos.linestrip(ee_trace(robot.as_ref(), &traj.q, usize::MAX, 400), css::AQUA);
+    let key = (std::sync::Arc::as_ptr(replan) as usize, std::sync::Arc::as_ptr(&robot) as *const () as usize);
+    if traces.key != Some(key) {
+        *traces = TraceCache {
+            key: Some(key),
+            planned: outcome.trajectory().map(|t| ee_points(robot.as_ref(), &t.q)).unwrap_or_default(),
+            simulated: outcome.simulation().map(|s| ee_points(robot.as_ref(), &s.q)).unwrap_or_default(),
+        };
+    }
+    if outcome.trajectory().is_some() {
+        gizmos.linestrip(ee_trace(&traces.planned, usize::MAX, 400), css::AQUA);
     }
     if let Some(sim) = outcome.simulation() {
         let upto = match *rendering {
             TraceRendering::Gradual if playback.active => sim_step(sim, playback.time) + 1,
             _ => usize::MAX,
         };
-        gizmos.linestrip(ee_trace(robot.as_ref(), &sim.q, upto, 400), css::FUCHSIA);
+        gizmos.linestrip(ee_trace(&traces.simulated, upto, 400), css::FUCHSIA);
     }
 }
 

@@ -134,6 +134,14 @@ pub struct PathIssue {
     pub reason: IssueReason,
 }
 
+impl PathIssue {
+    /// Whether path parameter `s` lies on the failed range (ends included,
+    /// with 1e-12 of slack for samples computed from the same grid).
+    pub fn covers(&self, s: f64) -> bool {
+        s >= self.s_start - 1e-12 && s <= self.s_end + 1e-12
+    }
+}
+
 /// The active providers a mode may use while handling an event.
 #[derive(Clone, Copy, Default)]
 pub struct ModeContext<'a> {

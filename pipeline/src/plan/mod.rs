@@ -724,12 +724,10 @@ pub fn run_planner(planner: &Planner, out_dir: &Path) -> Result<PlanReport, Plan
     }
     report.max_mu = report.simulation.as_ref().map(|s| s.max_mu);
     if planner.task.plan.ladder {
+        let context = planner.plan_context();
         for &kt in &KAPPA_TAU_LADDER {
-            let params = OptimizerParams { kappa_tau: kt, kappa_v: planner.task.plan.kappa_v, ..OptimizerParams::default() };
-            match planner.optimizer.optimize(robot, jp, robot.limits(), &params) {
-                Ok(t) => report.kappa_table.push(KappaRow { kappa_tau: kt, kappa_v: params.kappa_v, duration_s: t.duration, lower_bound_s: t.lower_bound, energy: t.energy }),
-                Err(e) => return Err(stage("optimise")(&format!("κ_τ = {kt}: {e}"))),
-            }
+            let t = context.optimize(jp, kt)?;
+            report.kappa_table.push(KappaRow { kappa_tau: kt, kappa_v: context.task.plan.kappa_v, duration_s: t.duration, lower_bound_s: t.lower_bound, energy: t.energy });
         }
     }
     // Files.
