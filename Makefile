@@ -28,7 +28,7 @@ test: deps
 
 # Bevy-free crates only: seconds, not minutes.
 test-fast:
-	$(CARGO) test -p rpar-sdk
+	$(CARGO) test --workspace --exclude rpar-editor
 
 clippy: deps
 	$(CARGO) clippy --workspace --all-targets

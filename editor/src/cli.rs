@@ -4,6 +4,7 @@ use std::io::{self, Write};
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
+use rpar_sdk::registry::SelectedProvider;
 use rpar_sdk::{ProviderConfig, ProviderKind, Registry, RegistryError, SDK_VERSION, Selection};
 use serde::Serialize;
 
@@ -24,13 +25,10 @@ pub enum Command {
     /// List every registered provider with kind, id, version and origin.
     Plugins(PluginsArgs),
     /// Inspect and script a robot model (`info`, `fk`, `ik`, `dynamics`).
-    #[cfg(feature = "robot-serial")]
     Robot(crate::cmd_robot::RobotArgs),
-    /// Time-optimal parameterisation of a joint path (log-barrier or reachability).
-    #[cfg(feature = "optim-logbarrier")]
+    /// Time-optimal parameterisation of a joint path with a registered optimiser.
     Topp(crate::cmd_topp::ToppArgs),
     /// Run a task file through the whole pipeline: path, checks, IK, TOPP, simulation, programs.
-    #[cfg(feature = "pipeline")]
     Plan(crate::cmd_plan::PlanArgs),
     /// Track the marker-cube probe in stereo image pairs (JSON per pair).
     #[cfg(feature = "tracker-markercube")]
@@ -39,7 +37,6 @@ pub enum Command {
     #[cfg(feature = "tracker-markercube")]
     Calibrate(crate::cmd_track::CalibrateArgs),
     /// Write a trajectory as a controller program (acl, csv, json, urscript, krl, rapid).
-    #[cfg(feature = "pipeline")]
     Export(crate::cmd_plan::ExportArgs),
 }
 
@@ -77,13 +74,30 @@ pub struct EditArgs {
     pub tracker_options: Vec<String>,
 }
 
-/// The synthetic stereo camera of the default run: the real tracker on
-/// rendered images of a recorded probe motion over the case study.
-pub const DEMO_TRACKER: &str = "tracker/stereo-marker-cube";
+/// The tracker of the default run, as data: `assets/tracking/default-tracker.ron`
+/// (a provider id and options, `${assets}` standing for the assets folder).
+pub const DEFAULT_TRACKER_FILE: &str = "tracking/default-tracker.ron";
+
+/// The tracker the default run selects: the provider and options of
+/// [`DEFAULT_TRACKER_FILE`], when the file exists and names a registered
+/// provider; `Ok(None)` otherwise (the registry's default tracker).
+pub fn default_tracker(assets_root: &std::path::Path, registry: &Registry) -> Result<Option<SelectedProvider>, String> {
+    let file = assets_root.join(DEFAULT_TRACKER_FILE);
+    let Ok(text) = std::fs::read_to_string(&file) else { return Ok(None) };
+    let mut sel: SelectedProvider = ron::from_str(&text).map_err(|e| format!("{}:{}: {}", file.display(), e.span.start, e.code))?;
+    if registry.info(&sel.id).is_none() {
+        return Ok(None);
+    }
+    let root = assets_root.display().to_string();
+    for v in sel.config.options.values_mut() {
+        *v = v.replace("${assets}", &root);
+    }
+    Ok(Some(sel))
+}
 
 /// The provider selection of `rpar edit`: `--use` ids; the tracker from
-/// `--virtual-probe`, `--tracker-option`, or the demo camera replay when
-/// its asset files exist.
+/// `--virtual-probe` (`tracker/virtual`), `--use tracker/…` with
+/// `--tracker-option`s, or the default run's tracker ([`default_tracker`]).
 pub fn edit_selection(args: &EditArgs, assets_root: &std::path::Path, registry: &Registry) -> Result<Selection, String> {
     let mut selection = selection_from(&args.providers).map_err(|e| e.to_string())?;
     let chosen = args.providers.iter().find(|p| p.starts_with("tracker/")).cloned();
@@ -92,24 +106,14 @@ pub fn edit_selection(args: &EditArgs, assets_root: &std::path::Path, registry: 
         let (k, v) = kv.split_once('=').ok_or_else(|| format!("--tracker-option {kv:?}: expected KEY=VALUE"))?;
         options = options.with(k, v);
     }
-    let id = match (args.virtual_probe, chosen) {
-        (true, _) => "tracker/virtual".to_owned(),
-        (false, Some(id)) => id,
-        (false, None) if registry.info(DEMO_TRACKER).is_some() => {
-            if args.tracker_options.is_empty() {
-                let replay = assets_root.join("tracking/demo-probe-case1.json");
-                let registration = assets_root.join("tracking/registration-demo.json");
-                if replay.is_file() && registration.is_file() {
-                    options = options
-                        .with("source", "synthetic")
-                        .with("replay", &replay.display().to_string())
-                        .with("registration", &registration.display().to_string());
-                }
-            }
-            DEMO_TRACKER.to_owned()
-        }
-        (false, None) if args.tracker_options.is_empty() => return Ok(selection),
-        (false, None) => return Err("--tracker-option needs a tracker: pass --use tracker/… too".into()),
+    let (id, options) = match (args.virtual_probe, chosen) {
+        (true, _) => ("tracker/virtual".to_owned(), options),
+        (false, Some(id)) => (id, options),
+        (false, None) if !args.tracker_options.is_empty() => return Err("--tracker-option needs a tracker: pass --use tracker/… too".into()),
+        (false, None) => match default_tracker(assets_root, registry)? {
+            Some(sel) => (sel.id, sel.config),
+            None => return Ok(selection),
+        },
     };
     selection = selection.select(&id, options).map_err(|e| e.to_string())?;
     Ok(selection)

@@ -1,11 +1,11 @@
 //! `rpar plan TASK.ron --out DIR` and `rpar export`: the headless pipeline.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::Args;
-use rpar_pipeline::plan::run_plan;
+use rpar_pipeline::plan::run_plan_with;
 use rpar_pipeline::{ExportMeta, export_file};
-use rpar_robot_serial::load_robot;
+use rpar_sdk::{ProviderKind, Registry};
 
 /// Options of `rpar plan`.
 #[derive(Args, Debug, Clone)]
@@ -15,12 +15,48 @@ pub struct PlanArgs {
     /// Output folder: report.json, joint path, trajectory CSV, programs, SVG plots.
     #[arg(long)]
     pub out: PathBuf,
+    /// Use this provider instead of the task's (repeatable), e.g. `--use interp/natural-cubic`.
+    #[arg(long = "use", value_name = "KIND/ID")]
+    pub providers: Vec<String>,
+    /// Option of a provider, `KIND:KEY=VALUE` (repeatable), e.g. `--option robot:path=robot.urdf`.
+    #[arg(long = "option", value_name = "KIND:KEY=VALUE")]
+    pub options: Vec<String>,
+}
+
+/// The providers `--use` and `--option` choose over the task's.
+fn overrides(args: &PlanArgs, registry: &Registry) -> Result<rpar_sdk::Selection, String> {
+    use rpar_sdk::registry::{InterpolatorKind, Kind, ModeKind, OptimizerKind, RobotKind};
+    let mut sel = rpar_sdk::Selection::default();
+    for spec in &args.providers {
+        let id = rpar_sdk::ProviderId::parse(spec).map_err(|e| format!("--use {spec:?}: {e}"))?;
+        if registry.info(id.as_str()).is_none() {
+            let known: Vec<&str> = registry.providers(id.kind()).map(|i| i.id.as_str()).collect();
+            return Err(format!("--use {spec:?}: no such {} provider (known: {})", id.kind(), known.join(", ")));
+        }
+        sel = sel.select(id.as_str(), rpar_sdk::ProviderConfig::default()).map_err(|e| e.to_string())?;
+    }
+    for o in &args.options {
+        if !o.split_once(':').is_some_and(|(k, _)| ProviderKind::from_prefix(k).is_some()) {
+            return Err(format!("--option {o:?}: expected KIND:KEY=VALUE (KIND: robot, mode, interp, optimizer)"));
+        }
+    }
+    for kind in [RobotKind::KIND, ModeKind::KIND, InterpolatorKind::KIND, OptimizerKind::KIND] {
+        let cfg = crate::resolve::options_for(&args.options, kind, ProviderKind::Tracker)?;
+        if cfg.options.is_empty() {
+            continue;
+        }
+        match sel.providers.get_mut(&kind) {
+            Some(chosen) => chosen.config.options.extend(cfg.options),
+            None => return Err(format!("--option {kind}:…: name the {kind} provider with --use {kind}/ID too")),
+        }
+    }
+    Ok(sel)
 }
 
 /// Runs `rpar plan`: the report's summary on success (files are in `--out`),
 /// or what failed. A failed check still writes `report.json`.
-pub fn run_plan_command(args: &PlanArgs, assets_root: &Path) -> Result<String, String> {
-    let report = run_plan(&args.task, &args.out, assets_root).map_err(|e| e.to_string())?;
+pub fn run_plan_command(args: &PlanArgs, registry: &Registry) -> Result<String, String> {
+    let report = run_plan_with(&args.task, &args.out, registry, &overrides(args, registry)?).map_err(|e| e.to_string())?;
     let mut text = format!(
         "{}: checks {}, duration {}, lower bound {}, energy {}",
         report.task,
@@ -39,9 +75,12 @@ pub fn run_plan_command(args: &PlanArgs, assets_root: &Path) -> Result<String, S
 /// Options of `rpar export`.
 #[derive(Args, Debug, Clone)]
 pub struct ExportArgs {
-    /// Robot: preset id or a `robot.ron`/`.urdf` path.
+    /// Robot: a provider id or name (`scorbot-er7`), or a `robot.ron`/`.urdf` path.
     #[arg(long)]
     pub robot: String,
+    /// Option of the robot provider, `KEY=VALUE` (repeatable).
+    #[arg(long = "option", value_name = "KEY=VALUE")]
+    pub options: Vec<String>,
     /// Trajectory file: the optimiser's trajectory JSON or a time-sampled JSON.
     #[arg(long)]
     pub trajectory: PathBuf,
@@ -63,17 +102,18 @@ pub struct ExportArgs {
 }
 
 /// Runs `rpar export`.
-pub fn run_export_command(args: &ExportArgs, assets_root: &Path) -> Result<String, String> {
+pub fn run_export_command(args: &ExportArgs, registry: &Registry) -> Result<String, String> {
     if !(args.period.is_finite() && args.period > 0.0) {
         return Err(format!("--period must be a positive time step, got {}", args.period));
     }
-    let robot = load_robot(&args.robot, assets_root).map_err(|e| e.to_string())?;
+    let config = crate::resolve::options_for(&args.options, ProviderKind::Robot, ProviderKind::Robot)?;
+    let robot = crate::resolve::robot(registry, &args.robot, config)?;
     let meta = ExportMeta {
         kappa_tau: args.kappa_tau,
         kappa_v: args.kappa_v,
         date: None,
     };
-    let s = export_file(&robot, &args.trajectory, &args.format, args.period, &meta, &args.out)
+    let s = export_file(&*robot, &args.trajectory, &args.format, args.period, &meta, &args.out)
         .map_err(|e| e.to_string())?;
     Ok(format!(
         "{}: {} samples every {} s ({:.3} s), {} bytes written to {}",

@@ -1,12 +1,12 @@
 //! `rpar robot info|fk|ik|dynamics`: inspect and script a robot model.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
-use rpar_robot_serial::{RobotInfo, dynamics_report, load_robot, resolve_robot_spec};
+use rpar_pipeline::robot_report::dynamics_report;
 use rpar_sdk::frame::RawPose;
-use rpar_sdk::{Frame, Pose, RobotModel};
+use rpar_sdk::{Frame, Pose, ProviderKind, Registry, RobotModel};
 use serde::Serialize;
 
 /// `rpar robot …`.
@@ -15,10 +15,14 @@ pub struct RobotArgs {
     /// What to do.
     #[command(subcommand)]
     pub command: RobotCommand,
+    /// Option of the robot provider, `KEY=VALUE` (repeatable).
+    #[arg(long = "option", value_name = "KEY=VALUE", global = true)]
+    pub options: Vec<String>,
 }
 
-/// Robot subcommands. ROBOT is a preset id (`scorbot-er7`) or a path to a
-/// `robot.ron`, a `.urdf` or a robot folder.
+/// Robot subcommands. ROBOT is a robot provider id (`robot/scorbot-er7`),
+/// the name of a registered robot (`scorbot-er7`) or a path to a
+/// `robot.ron`, a `.urdf` or a robot folder (see [`crate::resolve`]).
 #[derive(Subcommand, Debug, Clone)]
 pub enum RobotCommand {
     /// Joints, limits, dynamics parameters and home pose, as JSON.
@@ -85,14 +89,11 @@ struct IkJson {
 }
 
 /// Runs a robot subcommand; the JSON result on success, a message on failure.
-pub fn run(args: &RobotArgs, assets_root: &Path) -> Result<String, String> {
-    let load = |spec: &str| load_robot(spec, assets_root).map_err(|e| e.to_string());
+pub fn run(args: &RobotArgs, registry: &Registry) -> Result<String, String> {
+    let config = crate::resolve::options_for(&args.options, ProviderKind::Robot, ProviderKind::Robot)?;
+    let load = |spec: &str| crate::resolve::robot(registry, spec, config.clone());
     match &args.command {
-        RobotCommand::Info { robot } => {
-            let model = load(robot)?;
-            let file = resolve_robot_spec(robot, assets_root).ok();
-            json(&RobotInfo::of(&model, file))
-        }
+        RobotCommand::Info { robot } => json(&load(robot)?.describe()),
         RobotCommand::Fk { robot, q } => {
             let model = load(robot)?;
             let poses = model.fk(q).map_err(|e| format!("fk: {e}"))?;
@@ -115,7 +116,7 @@ pub fn run(args: &RobotArgs, assets_root: &Path) -> Result<String, String> {
             let model = load(robot)?;
             let text = std::fs::read_to_string(states)
                 .map_err(|e| format!("{}: {e}", states.display()))?;
-            dynamics_report(&model, &text).map_err(|e| format!("{}: {e}", states.display()))
+            dynamics_report(&*model, &text).map_err(|e| format!("{}: {e}", states.display()))
         }
     }
 }

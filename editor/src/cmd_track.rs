@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use rpar_tracker_markercube::{track_dirs, track_pair};
+use rpar_builtins::tracker_tools::{track_dirs, track_pair};
 
 /// Options of `rpar track`: one pair (`--left/--right`) or two folders of
 /// pairs (`--left-dir/--right-dir`, one JSON line per pair, in name order).
@@ -88,8 +88,7 @@ pub struct CalibrateArgs {
 
 /// Runs `rpar calibrate`.
 pub fn calibrate(args: &CalibrateArgs) -> Result<String, String> {
-    use rpar_tracker_markercube::charuco::CharucoBoardSpec;
-    use rpar_tracker_markercube::cli::{calibrate_dirs, write_board_png};
+    use rpar_builtins::tracker_tools::{CharucoBoardSpec, calibrate_dirs, write_board_png};
     let board = CharucoBoardSpec::from_cli(&args.squares, args.square_mm, args.marker_mm, &args.dictionary).map_err(|e| e.to_string())?;
     if let Some(png) = &args.board_png {
         write_board_png(&board, args.board_width_px, png).map_err(|e| e.to_string())?;

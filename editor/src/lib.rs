@@ -13,14 +13,11 @@ pub mod builtins;
 pub mod cfv_surface;
 pub mod cli;
 pub mod cues;
-#[cfg(feature = "robot-serial")]
+pub mod cmd_plan;
 pub mod cmd_robot;
+pub mod cmd_topp;
 #[cfg(feature = "tracker-markercube")]
 pub mod cmd_track;
-#[cfg(feature = "pipeline")]
-pub mod cmd_plan;
-#[cfg(feature = "optim-logbarrier")]
-pub mod cmd_topp;
 pub mod edit;
 pub mod frames;
 pub mod headless;
@@ -31,6 +28,7 @@ pub mod plan_view;
 pub mod planning_panels;
 pub mod providers;
 pub mod replan;
+pub mod resolve;
 pub mod robot_view;
 pub mod session;
 #[cfg(test)]

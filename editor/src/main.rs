@@ -32,14 +32,10 @@ fn main() -> ExitCode {
                 }
             }
         }
-        #[cfg(feature = "robot-serial")]
-        Command::Robot(args) => report("rpar robot", rpar_editor::cmd_robot::run(&args, &assets)),
-        #[cfg(feature = "optim-logbarrier")]
-        Command::Topp(args) => report("rpar topp", rpar_editor::cmd_topp::run(&args, &assets)),
-        #[cfg(feature = "pipeline")]
-        Command::Plan(args) => report("rpar plan", rpar_editor::cmd_plan::run_plan_command(&args, &assets)),
-        #[cfg(feature = "pipeline")]
-        Command::Export(args) => report("rpar export", rpar_editor::cmd_plan::run_export_command(&args, &assets)),
+        Command::Robot(args) => report("rpar robot", rpar_editor::cmd_robot::run(&args, &registry)),
+        Command::Topp(args) => report("rpar topp", rpar_editor::cmd_topp::run(&args, &registry)),
+        Command::Plan(args) => report("rpar plan", rpar_editor::cmd_plan::run_plan_command(&args, &registry)),
+        Command::Export(args) => report("rpar export", rpar_editor::cmd_plan::run_export_command(&args, &registry)),
         #[cfg(feature = "tracker-markercube")]
         Command::Track(args) => report("rpar track", rpar_editor::cmd_track::run(&args)),
         #[cfg(feature = "tracker-markercube")]

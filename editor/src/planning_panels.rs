@@ -9,7 +9,6 @@
 //! request are shown greyed out and labelled, never as current.
 
 mod export;
-#[cfg(feature = "robot-serial")]
 mod robot;
 mod session;
 mod simulation;
@@ -28,7 +27,6 @@ use crate::replan::{PlanOutcome, PlanState};
 use crate::session::EditorSession;
 
 pub use export::{ExportReport, export_current};
-#[cfg(feature = "robot-serial")]
 pub use robot::use_robot_request as robot_request_for;
 pub use simulation::{HintAction, TuningHint, loop_hint, tuning_hints};
 
@@ -47,7 +45,6 @@ impl Plugin for PlanningPanelsPlugin {
                 EguiPrimaryContextPass,
                 (session::session_panel, trajectory::trajectory_panel, simulation::simulation_panel, export::export_panel),
             );
-        #[cfg(feature = "robot-serial")]
         app.init_resource::<robot::RobotPanel>().add_systems(EguiPrimaryContextPass, robot::robot_panel);
     }
 }

@@ -300,7 +300,11 @@ pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: b
     let summary = match &replan.plan {
         Some((jp, traj, sim)) => {
             if ladder {
-                rungs = KAPPA_TAU_LADDER.iter().map(|&k| (k, context.optimize(jp, k).map_err(|e| e.to_string()))).collect();
+                // One prepared path for the whole ladder.
+                rungs = match context.optimizer.prepare(&*context.robot, jp, context.robot.limits()) {
+                    Ok(mut prepared) => KAPPA_TAU_LADDER.iter().zip(context.ladder(&mut *prepared, &KAPPA_TAU_LADDER)).map(|(&k, r)| (k, r.map_err(|e| e.to_string()))).collect(),
+                    Err(e) => KAPPA_TAU_LADDER.iter().map(|&k| (k, Err(e.to_string()))).collect(),
+                };
             }
             let bound = traj
                 .lower_bound

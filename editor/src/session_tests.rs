@@ -288,7 +288,7 @@ fn a_saved_robot_model_is_applied_to_the_session() {
     let robot_before = h.app.world().resource::<crate::Providers>().robot().unwrap();
     let model = h.dir.join("my-robot.ron");
     std::fs::copy(crate::assets::assets_root().join("robots/scorbot-er7/robot.ron"), &model).unwrap();
-    h.app.world_mut().resource_mut::<EditorSession>().robot_request = Some(crate::planning_panels::robot_request_for(&model));
+    h.app.world_mut().resource_mut::<EditorSession>().robot_request = crate::planning_panels::robot_request_for(&crate::builtins::builtin_registry(&crate::assets::assets_root()), &model);
     h.app.update();
     let es = h.app.world().resource::<EditorSession>();
     assert_eq!(es.status.as_deref(), Some("now planning with robot/serial-chain"), "{:?}", es.status);
@@ -301,7 +301,7 @@ fn a_saved_robot_model_is_applied_to_the_session() {
     // A model that does not load: the status says so, the session stays.
     let broken = h.dir.join("broken.ron");
     std::fs::write(&broken, "DhRobot(name: ").unwrap();
-    h.app.world_mut().resource_mut::<EditorSession>().robot_request = Some(crate::planning_panels::robot_request_for(&broken));
+    h.app.world_mut().resource_mut::<EditorSession>().robot_request = crate::planning_panels::robot_request_for(&crate::builtins::builtin_registry(&crate::assets::assets_root()), &broken);
     h.app.update();
     let es = h.app.world().resource::<EditorSession>();
     assert!(es.status.as_deref().is_some_and(|s| s.starts_with("robot not applied")), "{:?}", es.status);

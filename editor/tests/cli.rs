@@ -302,7 +302,7 @@ mod topp {
     }
 }
 
-#[cfg(feature = "pipeline")]
+#[cfg(feature = "robot-serial")]
 mod pipeline {
     use super::rpar;
 

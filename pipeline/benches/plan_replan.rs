@@ -20,7 +20,7 @@ fn moved_to(x: f64, y: f64, z: f64) -> ProbeEvent {
 
 fn bench(c: &mut Criterion) {
     let task = repo_assets_root().join("tasks/case1-pick-and-place.ron");
-    let mut planner = Planner::from_task(&task, &repo_assets_root()).unwrap();
+    let mut planner = Planner::from_task(&task, &rpar_builtins::builtin_registry(&repo_assets_root())).unwrap();
     assert_eq!(planner.task.plan.segments, 200);
     let robot = Arc::clone(&planner.robot);
     let interp = Arc::clone(&planner.interpolator);

@@ -25,6 +25,8 @@ pub mod error;
 pub mod export;
 pub mod plan;
 pub mod resample;
+pub mod robot_report;
+pub mod topp;
 pub mod session;
 pub mod simulate;
 pub mod tuning;
@@ -33,4 +35,4 @@ pub use command::{ExportMeta, ExportSummary, export_file, export_samples, load_t
 pub use error::{ExportCommandError, ResampleError, SimError, TuningError};
 pub use resample::{TimeSampled, resample};
 pub use simulate::{ControlLaw, Gains, Integrator, SimConfig, SimReport, simulate, simulate_trajectory};
-pub use tuning::{Attempt, Outcome, TuningConfig, TuningReport, tune};
+pub use tuning::{Attempt, Outcome, TuningConfig, TuningReport, tune, tune_prepared};

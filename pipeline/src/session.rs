@@ -58,7 +58,7 @@ impl Session {
 
     /// As [`open`](Self::open), from the file's text (`file` names it in errors).
     pub fn from_str(text: &str, file: &str, registry: &Registry) -> Result<(Self, Planner), SessionError> {
-        let planner = Planner::from_task_with(text, file, registry)?;
+        let planner = Planner::from_task_str(text, file, registry)?;
         Ok((Self { task: planner.file.clone(), path: None }, planner))
     }
 

@@ -18,7 +18,7 @@
 //! outcome) is reported.
 
 use rpar_sdk::optimizer::KAPPA_TAU_LADDER;
-use rpar_sdk::{JointPath, Limits, Optimizer, OptimizerParams, PlanError, RobotModel, Trajectory};
+use rpar_sdk::{JointPath, Limits, Optimizer, OptimizerContext, OptimizerParams, PlanError, RobotModel, Trajectory};
 use rpar_sdk::error::Constraint;
 
 use crate::error::TuningError;
@@ -126,11 +126,25 @@ pub fn adjust_gains(gains: &Gains, halt: &Halt, config: &TuningConfig) -> Gains 
     g
 }
 
-/// Runs the loop on `path` with `optimizer` (see the module doc).
+/// Runs the loop on `path` with `optimizer` (see the module doc). The path
+/// is prepared once ([`Optimizer::prepare`]) for every κ of the ladder.
 pub fn tune(
     robot: &dyn RobotModel,
     optimizer: &dyn Optimizer,
     path: &JointPath,
+    limits: &Limits,
+    config: &TuningConfig,
+) -> Result<TuningReport, TuningError> {
+    let mut context = optimizer.prepare(robot, path, limits)?;
+    tune_prepared(robot, &mut *context, limits, config)
+}
+
+/// [`tune`] on a path already prepared by the optimiser (`limits` must be
+/// the ones it was prepared with), so a host can share one context between
+/// the loop and a κ ladder.
+pub fn tune_prepared(
+    robot: &dyn RobotModel,
+    context: &mut dyn OptimizerContext,
     limits: &Limits,
     config: &TuningConfig,
 ) -> Result<TuningReport, TuningError> {
@@ -140,7 +154,7 @@ pub fn tune(
     let mut attempts = Vec::new();
     for &kappa_tau in &config.kappa_ladder {
         let params = OptimizerParams { kappa_tau, ..config.params };
-        let plan = match optimizer.optimize(robot, path, limits, &params) {
+        let plan = match context.solve(&params) {
             Ok(t) => t,
             Err(e @ (PlanError::Infeasible { .. } | PlanError::NotConverged { .. })) => {
                 attempts.push(Attempt {

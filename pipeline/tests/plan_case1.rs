@@ -18,7 +18,7 @@ fn out(name: &str) -> PathBuf {
 #[test]
 fn case1_six_points_plans_checks_optimises_and_simulates() {
     let dir = out("case1");
-    let report = match run_plan(&task("case1-pick-and-place.ron"), &dir, &repo_assets_root()) {
+    let report = match run_plan(&task("case1-pick-and-place.ron"), &dir, &rpar_builtins::builtin_registry(&repo_assets_root())) {
         Ok(r) => r,
         Err(e) => panic!("case1 failed: {e}"),
     };
@@ -68,7 +68,7 @@ fn case1_six_points_plans_checks_optimises_and_simulates() {
 #[test]
 fn three_points_leave_the_cfv_and_the_scripted_insertion_fixes_it() {
     let dir = out("three");
-    match run_plan(&task("case1-three-points.ron"), &dir, &repo_assets_root()) {
+    match run_plan(&task("case1-three-points.ron"), &dir, &rpar_builtins::builtin_registry(&repo_assets_root())) {
         Err(PlanFailure::Checks { issues, .. }) => {
             assert!(issues.iter().any(|i| i.reason == IssueReason::OutsideVolume), "{issues:?}");
             for i in &issues {
@@ -90,7 +90,7 @@ fn three_points_leave_the_cfv_and_the_scripted_insertion_fixes_it() {
         Ok(_) => panic!("three-point path should leave the CFV"),
     }
     let dir = out("insert");
-    let report = run_plan(&task("case1-three-points-insert.ron"), &dir, &repo_assets_root()).unwrap_or_else(|e| panic!("{e}"));
+    let report = run_plan(&task("case1-three-points-insert.ron"), &dir, &rpar_builtins::builtin_registry(&repo_assets_root())).unwrap_or_else(|e| panic!("{e}"));
     assert!(report.checks.passed);
     assert_eq!(report.points.len(), 2 + 4, "one control point inserted");
     // Inserted into the offending gap, between the first and second control points,

@@ -19,7 +19,7 @@ fn out(name: &str) -> PathBuf {
 
 fn case(file: &str) {
     let dir = out(file);
-    let report = run_plan(&task(file), &dir, &repo_assets_root()).unwrap_or_else(|e| panic!("{file}: {e}"));
+    let report = run_plan(&task(file), &dir, &rpar_builtins::builtin_registry(&repo_assets_root())).unwrap_or_else(|e| panic!("{file}: {e}"));
     assert!(report.providers.iter().any(|p| p == "mode/path-following"), "{:?}", report.providers);
     // Collision-free against the CFV and the obstacles, reachable on one IK branch.
     assert!(report.checks.passed, "{file}: {:?}", report.checks.issues);

@@ -20,7 +20,7 @@ fn locate(text: &str, needle: &str) -> (usize, usize) {
 }
 
 fn load(text: &str) -> Result<Planner, PlanFailure> {
-    Planner::from_task_str(text, "task.ron", &repo_assets_root())
+    Planner::from_task_str(text, "task.ron", &rpar_builtins::builtin_registry(&repo_assets_root()))
 }
 
 fn err(text: &str) -> PlanFailure {

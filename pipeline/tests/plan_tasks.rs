@@ -205,7 +205,7 @@ fn committed_case1_tasks_match_the_generator() {
 fn cfv_margins(file: &str) -> (f64, f64) {
     use rpar_mode_pick_place::{BoundingCylinder, Cfv, PickPlaceSection};
     let path = tasks_dir().join(file);
-    let planner = rpar_pipeline::plan::Planner::from_task(&path, &rpar_pipeline::plan::repo_assets_root()).unwrap();
+    let planner = rpar_pipeline::plan::Planner::from_task(&path, &rpar_builtins::builtin_registry(&rpar_pipeline::plan::repo_assets_root())).unwrap();
     let replan = planner.replan().unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
     let task: rpar_pipeline::plan::task::TaskFile = ron::from_str(&text).unwrap();

@@ -4,7 +4,8 @@
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use rpar_pipeline::plan::{PlanFailure, builtin_registry, repo_assets_root};
+use rpar_builtins::builtin_registry;
+use rpar_pipeline::plan::{PlanFailure, repo_assets_root};
 use rpar_pipeline::session::{Session, SessionError, autosave_file, latest_autosave};
 use rpar_sdk::{Frame, InteractionMode, Pose, ProbeAction, ProbeEvent};
 

@@ -40,7 +40,7 @@ fn a_reference_jump_halts_at_once_naming_joint_limit_and_time() {
     let mut q = reference.q().clone();
     q.row_mut(0).copy_from_slice(&UP);
     let reference = TimeSampled::new(0.01, q, reference.qd().clone(), reference.qdd().clone()).unwrap();
-    let r = simulate(&robot, &reference, robot.limits(), &SimConfig::default()).unwrap();
+    let r = simulate(&robot, &reference, robot.limits(), &SimConfig::for_robot(&robot)).unwrap();
     // Sample 0 starts on the reference (upright); sample 1 jumps.
     let halt = r.halt.clone().expect("halt");
     assert_eq!((halt.step, halt.joint, halt.constraint), (1, 2, Constraint::Torque));
@@ -58,7 +58,7 @@ fn velocity_limit_halts_too_and_saturation_keeps_running_without_halt() {
     let reference = cosine_move(UP, b, 1.0, 0.001);
     let slow: Vec<JointLimit> = robot.limits().joints().iter().map(|l| JointLimit { velocity_max: 0.5, ..*l }).collect();
     let slow = Limits::new(slow).unwrap();
-    let config = SimConfig { law: ControlLaw::PdGravity, ..SimConfig::default() };
+    let config = SimConfig { law: ControlLaw::PdGravity, ..SimConfig::for_robot(&robot) };
     let r = simulate(&robot, &reference, &slow, &config).unwrap();
     let halt = r.halt.expect("velocity halt");
     assert_eq!((halt.joint, halt.constraint), (0, Constraint::Velocity));
@@ -78,11 +78,11 @@ fn gravity_feed_forward_and_computed_torque_track_better_than_pd() {
     b[3] = 0.4;
     let reference = cosine_move(UP, b, 1.5, 0.001);
     let run = |law, gains: Gains| {
-        let config = SimConfig { law, gains, ..SimConfig::default() };
+        let config = SimConfig { law, gains, ..SimConfig::for_robot(&robot) };
         simulate(&robot, &reference, robot.limits(), &config).unwrap()
     };
-    let pd = run(ControlLaw::Pd, Gains::thesis_scorbot());
-    let pdg = run(ControlLaw::PdGravityFriction, Gains::thesis_scorbot());
+    let pd = run(ControlLaw::Pd, robot.default_gains().expect("the preset suggests gains"));
+    let pdg = run(ControlLaw::PdGravityFriction, robot.default_gains().expect("the preset suggests gains"));
     let ct = run(ControlLaw::ComputedTorque, Gains { kp: vec![400.0; 5], kd: vec![40.0; 5] });
     for r in [&pd, &pdg, &ct] {
         assert!(r.completed(), "{:?}", r.halt);
@@ -100,7 +100,7 @@ fn thesis_base_gains_are_unstable_at_a_10_ms_period_with_the_arm_upright() {
     // Kd = 100 on M11 ≈ 0.2 kg·m²: Kd·T/M11 ≈ 5 > 2 for T = 10 ms, so the
     // discrete PD rings on the base joint even when holding still; at 1 ms it holds.
     let robot = scorbot();
-    let config = SimConfig { law: ControlLaw::PdGravity, ..SimConfig::default() };
+    let config = SimConfig { law: ControlLaw::PdGravity, ..SimConfig::for_robot(&robot) };
     let mut b = UP;
     b[0] = 0.01;
     let r = simulate(&robot, &cosine_move(UP, b, 0.5, 0.01), robot.limits(), &config).unwrap();
@@ -113,10 +113,10 @@ fn thesis_base_gains_are_unstable_at_a_10_ms_period_with_the_arm_upright() {
 fn mismatched_inputs_are_errors_not_panics() {
     let robot = scorbot();
     let reference = cosine_move(UP, UP, 0.1, 0.001);
-    let config = SimConfig { gains: Gains { kp: vec![1.0; 3], kd: vec![1.0; 3] }, ..SimConfig::default() };
+    let config = SimConfig { gains: Gains { kp: vec![1.0; 3], kd: vec![1.0; 3] }, ..SimConfig::for_robot(&robot) };
     assert!(matches!(simulate(&robot, &reference, robot.limits(), &config), Err(SimError::DofMismatch { what: "kp", .. })));
-    let config = SimConfig { max_substep: 0.0, ..SimConfig::default() };
+    let config = SimConfig { max_substep: 0.0, ..SimConfig::for_robot(&robot) };
     assert!(matches!(simulate(&robot, &reference, robot.limits(), &config), Err(SimError::InvalidConfig { .. })));
-    let config = SimConfig { integrator: Integrator::SemiImplicitEuler, ..SimConfig::default() };
+    let config = SimConfig { integrator: Integrator::SemiImplicitEuler, ..SimConfig::for_robot(&robot) };
     assert!(simulate(&robot, &reference, robot.limits(), &config).unwrap().completed());
 }

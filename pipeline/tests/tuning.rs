@@ -16,7 +16,7 @@ use rpar_sdk::{Optimizer, OptimizerParams};
 /// (Kd = 100 on ≈ 0.3 kg·m² with the arm upright) make the discrete PD ring
 /// and it halts at every κ (see pipeline/README.md).
 fn sim() -> SimConfig {
-    SimConfig { control_period: 1e-3, ..SimConfig::default() }
+    SimConfig { control_period: 1e-3, ..SimConfig::for_robot(&scorbot()) }
 }
 
 #[test]

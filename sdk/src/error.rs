@@ -59,6 +59,24 @@ pub enum RobotError {
     /// The model does not provide this capability.
     #[error("robot model does not support {0}")]
     Unsupported(&'static str),
+    /// An edited parameter is invalid (see [`RobotModel::with_parameters`](crate::RobotModel::with_parameters)).
+    #[error("{}{field}: {reason}", .link.map(|l| format!("link {}: ", l + 1)).unwrap_or_default())]
+    InvalidParameter {
+        /// The link (0-based), or `None` for a whole-model parameter.
+        link: Option<usize>,
+        /// The parameter's name.
+        field: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A description file could not be written.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
 }
 
 /// Errors of inverse kinematics.
@@ -127,6 +145,14 @@ pub enum InterpError {
     /// The scheme does not provide this capability.
     #[error("interpolator does not support {0}")]
     Unsupported(&'static str),
+    /// Key parameters and key values differ in number.
+    #[error("{params} key parameters for {values} key values")]
+    LengthMismatch {
+        /// Number of parameters.
+        params: usize,
+        /// Number of values.
+        values: usize,
+    },
 }
 
 /// Errors of an [`Optimizer`](crate::Optimizer): the plan cannot be made, and why.
@@ -286,6 +312,19 @@ pub enum RegistryError {
         plugin: String,
         /// Why.
         reason: String,
+    },
+    /// A plugin was built against an SDK this host cannot use; none of its
+    /// code ran beyond reporting its name and SDK version.
+    #[error("plugin {plugin} was built against rpar-sdk {plugin_sdk}, this host has rpar-sdk {host_sdk} ({rule})")]
+    SdkMismatch {
+        /// The plugin's name.
+        plugin: String,
+        /// The SDK version the plugin was built against.
+        plugin_sdk: String,
+        /// The host's SDK version.
+        host_sdk: String,
+        /// The compatibility rule that failed.
+        rule: &'static str,
     },
     /// The provider's factory failed.
     #[error(transparent)]

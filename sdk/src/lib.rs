@@ -20,6 +20,7 @@
 //! methods, so each can later be wrapped behind a `#[repr(C)]` function table
 //! for dynamically loaded plugins (see `docs/decisions/0002-sdk-trait-set.md`).
 
+pub mod control;
 pub mod error;
 pub mod export;
 pub mod frame;
@@ -31,8 +32,10 @@ pub mod optimizer;
 pub mod overlay;
 pub mod path;
 pub mod plugin;
+pub mod reach;
 pub mod registry;
 pub mod robot;
+pub mod robot_edit;
 pub mod tracker;
 pub mod trajectory;
 
@@ -41,21 +44,24 @@ pub use error::{
     ExportError, IkError, InterpError, ModeError, PlanError, ProviderError, RegistryError,
     RobotError, TrackerError,
 };
+pub use control::ControllerGains;
 pub use export::{Exporter, ExportRequest};
 pub use frame::{Frame, Pose};
-pub use interp::{FitOptions, Interpolator, KnotStamps};
+pub use interp::{FitOptions, Interpolator, KnotStamps, RotationProfile, ScalarProfile, SmoothedCurve};
 pub use joint::{JointTable, JointVector};
 pub use limits::{JointLimit, Limits};
 pub use mode::{InteractionMode, ModeContext, ModeResponse, ProbeAction, ProbeEvent, StepInfo};
-pub use optimizer::{Optimizer, OptimizerParams};
+pub use optimizer::{Optimizer, OptimizerContext, OptimizerParams};
 pub use overlay::{Overlay, OverlayItem, Rgba, Shape, Style};
 pub use path::{GeometricPath, JointPath};
 pub use plugin::RparPlugin;
+pub use reach::{ArmPlane, ToolReach};
+pub use robot_edit::{LinkParameters, RobotParameters};
 pub use registry::{
     ActiveProviders, Origin, ProviderConfig, ProviderId, ProviderInfo, ProviderKind, Registry,
     Selection,
 };
-pub use robot::{DynamicsTerms, Friction, LinkGeometry, LinkPoses, PathDynamics, RobotModel};
+pub use robot::{DynamicsTerms, Friction, JointDescription, LinkGeometry, LinkPoses, PathDynamics, RobotDescription, RobotModel};
 pub use tracker::{CameraView, ManualInput, PinholeIntrinsics, TrackedPose, Tracker, TrackerStatus};
 pub use trajectory::Trajectory;
 

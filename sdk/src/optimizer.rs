@@ -74,4 +74,41 @@ pub trait Optimizer: Send + Sync {
         limits: &Limits,
         params: &OptimizerParams,
     ) -> Result<Trajectory, PlanError>;
+
+    /// Prepares one path for many solves (MoveIt's manager / planning-context
+    /// split): everything that does not depend on [`OptimizerParams`] — the
+    /// path dynamics along the path (eq. 4.15–4.18), feasibility, a start —
+    /// is evaluated once, so a κ ladder or the §4.5.3 tuning loop does not
+    /// repeat it per κ. Default: a context that calls
+    /// [`optimize`](Self::optimize) on every solve.
+    fn prepare<'a>(
+        &'a self,
+        robot: &'a dyn RobotModel,
+        path: &'a JointPath,
+        limits: &'a Limits,
+    ) -> Result<Box<dyn OptimizerContext + 'a>, PlanError> {
+        Ok(Box::new(Unprepared { optimizer: self, robot, path, limits }))
+    }
+}
+
+/// One path prepared by [`Optimizer::prepare`]; each
+/// [`solve`](Self::solve) is one request with its own parameters and must
+/// give what [`Optimizer::optimize`] gives for them.
+pub trait OptimizerContext {
+    /// The trajectory for `params`.
+    fn solve(&mut self, params: &OptimizerParams) -> Result<Trajectory, PlanError>;
+}
+
+/// The default context: nothing is prepared.
+struct Unprepared<'a, O: ?Sized> {
+    optimizer: &'a O,
+    robot: &'a dyn RobotModel,
+    path: &'a JointPath,
+    limits: &'a Limits,
+}
+
+impl<O: Optimizer + ?Sized> OptimizerContext for Unprepared<'_, O> {
+    fn solve(&mut self, params: &OptimizerParams) -> Result<Trajectory, PlanError> {
+        self.optimizer.optimize(self.robot, self.path, self.limits, params)
+    }
 }

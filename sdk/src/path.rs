@@ -45,6 +45,38 @@ pub trait GeometricPath: Send + Sync {
     fn arc_length_samples(&self, n: usize) -> Vec<f64> {
         arc_length_samples_numeric(self, n)
     }
+
+    /// The parameter s at which the arc length from s = 0 is `length` (m),
+    /// clamped to [0, 1]: the inverse of eq. 5.4's re-parameterisation.
+    /// Default: bisection on the quadrature of [`arc_length`](Self::arc_length)
+    /// (to ~1e-12 in s); providers with a cumulative length table override it.
+    fn param_at_length(&self, length: f64) -> f64 {
+        param_at_length_numeric(self, length)
+    }
+}
+
+fn param_at_length_numeric<P: GeometricPath + ?Sized>(path: &P, length: f64) -> f64 {
+    // NaN-safe: a non-finite or non-positive target is the start.
+    if !(length > 0.0) {
+        return 0.0;
+    }
+    let total = path.arc_length();
+    if !(length < total) {
+        return 1.0;
+    }
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    let mut at_lo = 0.0;
+    for _ in 0..42 {
+        let mid = 0.5 * (lo + hi);
+        let l = at_lo + arc_length_between(path, lo, mid, 4);
+        if l < length {
+            lo = mid;
+            at_lo = l;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 const DEFAULT_QUADRATURE_INTERVALS: usize = 128;

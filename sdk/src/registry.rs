@@ -189,6 +189,11 @@ pub struct ProviderInfo {
     pub origin: Origin,
     /// One line about what it does.
     pub description: String,
+    /// The configuration keys the provider reads (e.g. `path` of a robot
+    /// loaded from a file), for `rpar plugins` and for hosts that pick a
+    /// provider by what it accepts.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub options: Vec<String>,
 }
 
 impl ProviderInfo {
@@ -206,7 +211,19 @@ impl ProviderInfo {
                 crate_name: crate_name.to_owned(),
             },
             description: description.to_owned(),
+            options: Vec::new(),
         })
+    }
+
+    /// The same info with the configuration keys the provider reads.
+    pub fn with_options(mut self, keys: &[&str]) -> Self {
+        self.options = keys.iter().map(|k| (*k).to_owned()).collect();
+        self
+    }
+
+    /// Whether the provider reads configuration key `key`.
+    pub fn reads_option(&self, key: &str) -> bool {
+        self.options.iter().any(|k| k == key)
     }
 }
 
@@ -355,7 +372,18 @@ impl Registry {
 
     /// Runs a plugin's registration. It is all-or-nothing: if the plugin
     /// fails, none of its providers stay registered.
+    /// The plugin's SDK version is checked first ([`crate::plugin::sdk_compatible`]):
+    /// a mismatch is an [`RegistryError::SdkMismatch`] and `build` never runs.
     pub fn add_plugin(&mut self, plugin: &dyn RparPlugin) -> Result<(), RegistryError> {
+        let plugin_sdk = plugin.sdk_version();
+        if let Err(rule) = crate::plugin::sdk_compatible(plugin_sdk, crate::SDK_VERSION) {
+            return Err(RegistryError::SdkMismatch {
+                plugin: plugin.name().to_owned(),
+                plugin_sdk: plugin_sdk.to_owned(),
+                host_sdk: crate::SDK_VERSION.to_owned(),
+                rule,
+            });
+        }
         let mark = (self.entries.len(), self.defaults.clone());
         plugin.build(self).inspect_err(|_| {
             self.entries.truncate(mark.0);
@@ -367,11 +395,13 @@ impl Registry {
     /// [`load_errors`](Self::load_errors) and the others still load.
     pub fn add_plugins(&mut self, plugins: &[&dyn RparPlugin]) -> &mut Self {
         for p in plugins {
-            if let Err(e) = self.add_plugin(*p) {
-                self.load_errors.push(RegistryError::Plugin {
+            match self.add_plugin(*p) {
+                Ok(()) => {}
+                Err(e @ RegistryError::SdkMismatch { .. }) => self.load_errors.push(e),
+                Err(e) => self.load_errors.push(RegistryError::Plugin {
                     plugin: p.name().to_owned(),
                     reason: e.to_string(),
-                });
+                }),
             }
         }
         self
@@ -711,6 +741,32 @@ mod tests {
             .select("robot/none", ProviderConfig::default())
             .expect("valid id");
         assert!(matches!(r.instantiate(&sel), Err(RegistryError::Unknown { .. })));
+    }
+
+    struct FromTheFuture;
+    impl RparPlugin for FromTheFuture {
+        fn name(&self) -> &str {
+            "future"
+        }
+        fn sdk_version(&self) -> &str {
+            "9.0.0"
+        }
+        fn build(&self, _: &mut Registry) -> Result<(), RegistryError> {
+            panic!("build must not run for an incompatible plugin")
+        }
+    }
+
+    #[test]
+    fn an_incompatible_sdk_is_refused_before_build_runs() {
+        let mut r = Registry::new();
+        let err = r.add_plugin(&FromTheFuture).unwrap_err();
+        assert!(matches!(err, RegistryError::SdkMismatch { .. }), "{err}");
+        let text = err.to_string();
+        assert!(text.contains("9.0.0") && text.contains(crate::SDK_VERSION), "{text}");
+        register_tagged(&mut r, "interp/a").expect("register");
+        r.add_plugins(&[&FromTheFuture, &TwoThenBroken]);
+        assert_eq!(r.load_errors().len(), 2);
+        assert!(matches!(r.load_errors()[0], RegistryError::SdkMismatch { .. }));
     }
 
     #[test]

@@ -3,7 +3,10 @@
 use nalgebra::{DMatrix, Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::control::ControllerGains;
 use crate::error::{IkError, RobotError};
+use crate::reach::ToolReach;
+use crate::robot_edit::RobotParameters;
 use crate::export::Exporter;
 use crate::frame::Pose;
 use crate::joint::{JointVector, check_joint_slice};
@@ -153,6 +156,52 @@ pub struct PathDynamics {
     pub v: JointVector,
 }
 
+/// One joint of a [`RobotDescription`] (SI units).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct JointDescription {
+    /// Joint name.
+    pub name: String,
+    /// `revolute`, `prismatic`, or `unknown` when the model does not say.
+    pub kind: String,
+    /// Position range (rad or m).
+    pub range: [f64; 2],
+    /// Velocity bound.
+    pub velocity_max: f64,
+    /// Torque (force) bounds `[min, max]`.
+    pub torque: [f64; 2],
+    /// Coulomb friction.
+    pub coulomb: f64,
+    /// Viscous friction.
+    pub viscous: f64,
+    /// Reflected rotor inertia `I_m r²` (0 when unknown).
+    pub rotor_inertia: f64,
+    /// Mass of the link this joint moves (kg), when known.
+    pub link_mass: Option<f64>,
+}
+
+/// What a robot model says about itself: `rpar robot info` prints it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobotDescription {
+    /// Model name.
+    pub name: String,
+    /// Where the model comes from (`dh` for a robot.ron, `urdf`, `code`, …).
+    pub source: String,
+    /// The file, if any.
+    pub file: Option<std::path::PathBuf>,
+    /// Number of joints.
+    pub dof: usize,
+    /// Joints.
+    pub joints: Vec<JointDescription>,
+    /// Gravity in B (m/s²).
+    pub gravity: [f64; 3],
+    /// Closed-form IK available (else an iterative solver).
+    pub analytic_ik: bool,
+    /// `T_B_E` at the home configuration: translation (m), quaternion `[w, x, y, z]`.
+    pub home_end_effector: ([f64; 3], [f64; 4]),
+    /// Number of collision/display shapes.
+    pub shapes: usize,
+}
+
 /// A robot's kinematics, dynamics, limits and geometry.
 ///
 /// Implementors provide [`rnea`](Self::rnea); mass matrix, forward dynamics
@@ -245,6 +294,120 @@ pub trait RobotModel: Send + Sync {
     /// The region the tool centre point reaches at height `z` of B
     /// (§3.3.5, Fig. 3.7), for the editor's workspace cue. Default: unknown.
     fn workspace_fan(&self, _z: f64) -> Option<WorkspaceFan> {
+        None
+    }
+
+    /// Which tool orientations the arm reaches (§5.3.1). Default:
+    /// [`ToolReach::Full`] (any orientation).
+    fn tool_reach(&self) -> ToolReach {
+        ToolReach::Full
+    }
+
+    /// The pose nearest to a desired end-effector pose `target` (`T_B_E`)
+    /// that the arm's wrist can take: the §5.3.1 reduced-wrist mapping for a
+    /// 5-DOF arm (position kept, tool axis projected onto the arm plane).
+    /// Positions are not checked for reach here; IK does that. Default: the
+    /// identity (a 6-DOF arm reaches every orientation).
+    fn reachable_tool_pose(&self, target: &Isometry3<f64>) -> Result<Isometry3<f64>, IkError> {
+        Ok(*target)
+    }
+
+    /// `T_F_E`: the tool transform from the flange to the tool tip. Default:
+    /// read off [`fk`](Self::fk) at the home configuration.
+    fn flange_to_tool(&self) -> Result<Isometry3<f64>, RobotError> {
+        let fk = self.fk(&self.home())?;
+        Ok(fk.flange.inverse() * fk.end_effector)
+    }
+
+    /// The length ν of the tool's swept segment for collision checks: from the
+    /// tool tip (E) to the wrist centre (the origin of the second-to-last link
+    /// frame), at the home configuration. Default: from [`fk`](Self::fk);
+    /// `None` for a chain of fewer than two links or a zero length.
+    fn tool_length(&self) -> Option<f64> {
+        let fk = self.fk(&self.home()).ok()?;
+        let n = fk.links.len();
+        let wrist = fk.links.get(n.checked_sub(2)?)?;
+        let d = (fk.end_effector.translation.vector - wrist.translation.vector).norm();
+        (d.is_finite() && d > 1e-6).then_some(d)
+    }
+
+    /// The home configuration: zero clamped into every joint range.
+    fn home(&self) -> Vec<f64> {
+        self.limits().joints().iter().map(|l| 0f64.clamp(l.position_min, l.position_max)).collect()
+    }
+
+    /// The model's parameters for `rpar robot info` and the editor. Default:
+    /// read off the trait (limits, friction, gravity, FK at home), joints
+    /// named `joint 1` … of kind `unknown`.
+    fn describe(&self) -> RobotDescription {
+        let joints = self
+            .limits()
+            .joints()
+            .iter()
+            .enumerate()
+            .map(|(j, l)| {
+                let f = self.friction().get(j).copied().unwrap_or_default();
+                JointDescription {
+                    name: format!("joint {}", j + 1),
+                    kind: "unknown".into(),
+                    range: [l.position_min, l.position_max],
+                    velocity_max: l.velocity_max,
+                    torque: [l.torque_min, l.torque_max],
+                    coulomb: f.coulomb,
+                    viscous: f.viscous,
+                    rotor_inertia: 0.0,
+                    link_mass: None,
+                }
+            })
+            .collect();
+        let home = self.fk(&self.home()).map(|f| f.end_effector).unwrap_or_else(|_| Isometry3::identity());
+        let (t, q) = (home.translation.vector, home.rotation.quaternion());
+        let g = self.gravity();
+        RobotDescription {
+            name: self.name().to_owned(),
+            source: "code".into(),
+            file: None,
+            dof: self.dof(),
+            joints,
+            gravity: [g.x, g.y, g.z],
+            analytic_ik: false,
+            home_end_effector: ([t.x, t.y, t.z], [q.w, q.i, q.j, q.k]),
+            shapes: self.collision_geometry().len(),
+        }
+    }
+
+    /// The model's editable parameters (D-H table, masses, limits, …), for
+    /// the editor's robot panel. Default: `None` (not editable; a host shows
+    /// [`describe`](Self::describe)).
+    fn parameters(&self) -> Option<RobotParameters> {
+        None
+    }
+
+    /// A new model from edited [`parameters`](Self::parameters) (the same
+    /// fields; more or fewer links when they are resizable). An invalid value
+    /// is a [`RobotError::InvalidParameter`] naming the link and field; the
+    /// present model is unchanged. Default: unsupported.
+    fn with_parameters(&self, _parameters: &RobotParameters) -> Result<Box<dyn RobotModel>, RobotError> {
+        Err(RobotError::Unsupported("editing its parameters"))
+    }
+
+    /// The description formats [`save_description`](Self::save_description)
+    /// writes, as file extensions (`ron`, `urdf`, …). Default: none.
+    fn description_formats(&self) -> Vec<&'static str> {
+        Vec::new()
+    }
+
+    /// Writes the model's description to `path`, in the format its extension
+    /// names (one of [`description_formats`](Self::description_formats)).
+    /// Default: unsupported.
+    fn save_description(&self, _path: &std::path::Path) -> Result<(), RobotError> {
+        Err(RobotError::Unsupported("saving its description"))
+    }
+
+    /// Controller gains this robot suggests for simulating its execution
+    /// (§4.5.2), e.g. tuned to its actuators and inertias. Default: none (a
+    /// host then picks its own).
+    fn default_gains(&self) -> Option<ControllerGains> {
         None
     }
 

@@ -20,13 +20,13 @@ use rpar_sdk::mode::{IssueReason, ModeContext, SampledPath};
 use rpar_sdk::optimizer::KAPPA_TAU_LADDER;
 use rpar_sdk::registry::{InterpolatorKind, ModeKind, OptimizerKind, RobotKind};
 use rpar_sdk::{
-    GeometricPath, InteractionMode, Interpolator, JointPath, Optimizer, OptimizerParams, ProviderConfig, Registry,
-    RobotModel, Trajectory,
+    GeometricPath, InteractionMode, Interpolator, JointPath, Optimizer, OptimizerContext, OptimizerParams, ProviderConfig, Registry,
+    RobotModel, Selection, Trajectory,
 };
 use serde::{Deserialize, Serialize};
 
 use crate::simulate::{Halt, SimConfig, SimReport, simulate_trajectory};
-use crate::tuning::{Outcome, TuningConfig, TuningReport, tune};
+use crate::tuning::{Outcome, TuningConfig, TuningReport, tune_prepared};
 use task::{TaskFile, line_col, section_origin};
 
 /// Why `rpar plan` failed: what, and where.
@@ -383,14 +383,11 @@ impl PlanContext {
         self.optimizer.optimize(&*self.robot, jp, self.robot.limits(), &params).map_err(|e| stage("optimise")(&format!("κ_τ = {kappa_tau}: {e}")))
     }
 
-    /// The simulation settings of the task (gains default to the robot
-    /// preset's when their size fits, else Kp 50 / Kd 10 per joint).
+    /// The simulation settings of the task (gains: the task's, else the
+    /// robot's suggestion, else [`crate::simulate::FALLBACK_GAINS`]).
     pub fn sim_config(&self) -> SimConfig {
         let period = self.task.sim.control_period_s.unwrap_or(self.task.plan.period_s);
-        let mut cfg = SimConfig { control_period: period, law: self.task.sim.law, ..SimConfig::default() };
-        if self.robot.dof() != cfg.gains.dof() && self.task.sim.kp.is_none() {
-            cfg.gains = crate::simulate::Gains { kp: vec![50.0; self.robot.dof()], kd: vec![10.0; self.robot.dof()] };
-        }
+        let mut cfg = SimConfig { control_period: period, law: self.task.sim.law, ..SimConfig::for_robot(&*self.robot) };
         if let Some(kp) = &self.task.sim.kp {
             cfg.gains.kp = kp.clone();
         }
@@ -409,6 +406,13 @@ impl PlanContext {
     /// simulate, adjust the gains of the halting joint up to k times, then
     /// re-plan with the next larger κ_τ.
     pub fn tune(&self, jp: &JointPath) -> Result<TuningReport, PlanFailure> {
+        let mut context = self.optimizer.prepare(&*self.robot, jp, self.robot.limits()).map_err(|e| stage("optimise")(&e))?;
+        self.tune_prepared(&mut *context)
+    }
+
+    /// [`tune`](Self::tune) on a path the optimiser has prepared
+    /// ([`Optimizer::prepare`] with the robot's limits).
+    pub fn tune_prepared(&self, context: &mut dyn OptimizerContext) -> Result<TuningReport, PlanFailure> {
         let t = &self.task.sim.tuning;
         let mut config = TuningConfig {
             params: OptimizerParams { kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() },
@@ -419,27 +423,45 @@ impl PlanContext {
         if let Some(l) = &t.kappa_ladder {
             config.kappa_ladder = l.clone();
         }
-        tune(&*self.robot, &*self.optimizer, jp, self.robot.limits(), &config).map_err(|e| stage("tune")(&e))
+        tune_prepared(&*self.robot, context, self.robot.limits(), &config).map_err(|e| stage("tune")(&e))
     }
-}
 
-/// The registry of every built-in provider the pipeline links.
-#[cfg(feature = "builtins")]
-pub fn builtin_registry(assets_root: &Path) -> Registry {
-    let mut r = Registry::new();
-    let robot = rpar_robot_serial::RobotSerialPlugin::new(assets_root);
-    r.add_plugins(&[
-        &robot,
-        &rpar_interp_spline::InterpSplinePlugin,
-        &rpar_optim_logbarrier::OptimLogBarrierPlugin,
-        &rpar_mode_pick_place::PickPlacePlugin,
-        &rpar_mode_path_follow::PathFollowPlugin,
-    ]);
-    r
+    /// The trajectory of the prepared path at every κ_τ of `kappas` (κ_v of
+    /// the task): one path-dynamics evaluation for the whole ladder.
+    pub fn ladder(&self, context: &mut dyn OptimizerContext, kappas: &[f64]) -> Vec<Result<Trajectory, PlanFailure>> {
+        kappas
+            .iter()
+            .map(|&kappa_tau| {
+                let params = OptimizerParams { kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
+                context.solve(&params).map_err(|e| stage("optimise")(&format!("κ_τ = {kappa_tau}: {e}")))
+            })
+            .collect()
+    }
 }
 
 fn config(map: &std::collections::BTreeMap<String, String>) -> ProviderConfig {
     ProviderConfig { options: map.clone() }
+}
+
+/// Lays `overrides` over the task's provider choices (see
+/// [`Planner::from_task_str_with`]).
+fn apply_overrides(t: &mut TaskFile, overrides: &Selection, registry: &Registry) {
+    use rpar_sdk::ProviderKind as K;
+    let default = |k| registry.default_id(k).map(|i| i.to_string()).unwrap_or_default();
+    for (kind, sel) in &overrides.providers {
+        let (id, options): (&mut String, &mut std::collections::BTreeMap<String, String>) = match kind {
+            K::Robot => (&mut t.robot, &mut t.robot_options),
+            K::Mode => (&mut t.mode, &mut t.mode_options),
+            K::Interpolator => (t.interpolator.get_or_insert_with(|| default(K::Interpolator)), &mut t.interpolator_options),
+            K::Optimizer => (t.optimizer.get_or_insert_with(|| default(K::Optimizer)), &mut t.optimizer_options),
+            K::Tracker => continue,
+        };
+        if *id != sel.id {
+            options.clear();
+            *id = sel.id.clone();
+        }
+        options.extend(sel.config.options.clone());
+    }
 }
 
 fn chord_stamps(points: &[nalgebra::Point3<f64>]) -> Vec<f64> {
@@ -457,39 +479,42 @@ fn segment_of(stamps: &[f64], s: f64) -> usize {
 }
 
 impl Planner {
-    /// Reads and validates a task file, creates the providers, loads the mode
-    /// section and replays the events.
-    #[cfg(feature = "builtins")]
-    pub fn from_task(task_path: &Path, assets_root: &Path) -> Result<Self, PlanFailure> {
+    /// Reads and validates a task file, creates its providers from
+    /// `registry` by id, loads the mode section and replays the events.
+    pub fn from_task(task_path: &Path, registry: &Registry) -> Result<Self, PlanFailure> {
         let file = task_path.display().to_string();
         let text = std::fs::read_to_string(task_path).map_err(|source| PlanFailure::Io { path: file.clone(), source })?;
-        Self::from_task_str(&text, &file, assets_root)
+        Self::from_task_str(&text, &file, registry)
     }
 
-    /// As [`from_task`](Self::from_task), from the file's text.
-    #[cfg(feature = "builtins")]
-    pub fn from_task_str(text: &str, file: &str, assets_root: &Path) -> Result<Self, PlanFailure> {
-        Self::from_task_with(text, file, &builtin_registry(assets_root))
+    /// As [`from_task`](Self::from_task), from the file's text (`file`
+    /// names it in errors).
+    pub fn from_task_str(text: &str, file: &str, registry: &Registry) -> Result<Self, PlanFailure> {
+        Self::from_task_str_with(text, file, registry, &Selection::default())
     }
 
-    /// As [`from_task_str`](Self::from_task_str), creating the providers
-    /// from `registry` (a host's own, e.g. with dynamically loaded plugins).
-    pub fn from_task_with(text: &str, file: &str, registry: &Registry) -> Result<Self, PlanFailure> {
-        let t: TaskFile = ron::from_str(text).map_err(|e| PlanFailure::TaskSyntax {
+    /// As [`from_task_str`](Self::from_task_str), with providers chosen
+    /// over the task's (e.g. `rpar plan --use interp/natural-cubic`): a kind
+    /// in `overrides` takes its id, and its options are laid over the
+    /// task's options for that kind when the id is the task's, or replace
+    /// them when the id differs.
+    pub fn from_task_str_with(text: &str, file: &str, registry: &Registry, overrides: &Selection) -> Result<Self, PlanFailure> {
+        let mut t: TaskFile = ron::from_str(text).map_err(|e| PlanFailure::TaskSyntax {
             file: file.to_owned(),
             line: e.span.start.line,
             column: e.span.start.col,
             message: e.code.to_string(),
         })?;
+        apply_overrides(&mut t, overrides, registry);
         let prov = |what: &'static str| move |e: rpar_sdk::RegistryError| PlanFailure::Provider { file: file.to_owned(), what, message: e.to_string() };
         let robot: Arc<dyn RobotModel> = Arc::from(registry.create::<RobotKind>(&t.robot, &config(&t.robot_options)).map_err(prov("robot"))?);
         let default = |k| registry.default_id(k).map(|i| i.to_string()).unwrap_or_default();
         let interp_id = t.interpolator.clone().unwrap_or_else(|| default(rpar_sdk::ProviderKind::Interpolator));
         let opt_id = t.optimizer.clone().unwrap_or_else(|| default(rpar_sdk::ProviderKind::Optimizer));
         let interpolator: Arc<dyn Interpolator> =
-            Arc::from(registry.create::<InterpolatorKind>(&interp_id, &ProviderConfig::default()).map_err(prov("interpolator"))?);
+            Arc::from(registry.create::<InterpolatorKind>(&interp_id, &config(&t.interpolator_options)).map_err(prov("interpolator"))?);
         let optimizer: Arc<dyn Optimizer> =
-            Arc::from(registry.create::<OptimizerKind>(&opt_id, &ProviderConfig::default()).map_err(prov("optimizer"))?);
+            Arc::from(registry.create::<OptimizerKind>(&opt_id, &config(&t.optimizer_options)).map_err(prov("optimizer"))?);
         let mut mode = registry.create::<ModeKind>(&t.mode, &config(&t.mode_options)).map_err(prov("mode"))?;
         let section = t.mode_section.get_ron();
         let ctx = ModeContext { robot: Some(&*robot), interpolator: Some(&*interpolator) };
@@ -647,12 +672,19 @@ fn table_max(t: &rpar_sdk::JointTable) -> f64 {
 
 /// Runs a task file end to end and writes `report.json`, `joint_path.json`,
 /// `trajectory.csv`, the robot's programs and SVG plots into `out_dir`.
-/// `assets_root` is the folder holding `robots/`. When the path fails the
+/// The task's providers come from `registry` by id. When the path fails the
 /// mode's checks, `report.json` (with the checks) is still written and
 /// [`PlanFailure::Checks`] names every offending segment.
-#[cfg(feature = "builtins")]
-pub fn run_plan(task_path: &Path, out_dir: &Path, assets_root: &Path) -> Result<PlanReport, PlanFailure> {
-    let planner = Planner::from_task(task_path, assets_root)?;
+pub fn run_plan(task_path: &Path, out_dir: &Path, registry: &Registry) -> Result<PlanReport, PlanFailure> {
+    run_plan_with(task_path, out_dir, registry, &Selection::default())
+}
+
+/// [`run_plan`] with providers chosen over the task's (see
+/// [`Planner::from_task_str_with`]).
+pub fn run_plan_with(task_path: &Path, out_dir: &Path, registry: &Registry, overrides: &Selection) -> Result<PlanReport, PlanFailure> {
+    let file = task_path.display().to_string();
+    let text = std::fs::read_to_string(task_path).map_err(|source| PlanFailure::Io { path: file.clone(), source })?;
+    let planner = Planner::from_task_str_with(&text, &file, registry, overrides)?;
     run_planner(&planner, out_dir)
 }
 
@@ -705,8 +737,11 @@ pub fn run_planner(planner: &Planner, out_dir: &Path) -> Result<PlanReport, Plan
     // §4.5.3: the loop decides which trajectory goes to the program.
     let mut program = traj.clone();
     report.program_kappa_tau = Some(planner.task.plan.kappa_tau);
+    // One prepared path for the tuning loop and the κ ladder.
+    let context = planner.plan_context();
+    let mut prepared = planner.optimizer.prepare(robot, jp, robot.limits()).map_err(|e| stage("optimise")(&e))?;
     if tuning_on {
-        let t = planner.tune(jp)?;
+        let t = context.tune_prepared(&mut *prepared)?;
         report.tuning = Some(tuning_summary(&t));
         match &t.tuned {
             Some(tuned) => {
@@ -724,9 +759,8 @@ pub fn run_planner(planner: &Planner, out_dir: &Path) -> Result<PlanReport, Plan
     }
     report.max_mu = report.simulation.as_ref().map(|s| s.max_mu);
     if planner.task.plan.ladder {
-        let context = planner.plan_context();
-        for &kt in &KAPPA_TAU_LADDER {
-            let t = context.optimize(jp, kt)?;
+        for (&kt, t) in KAPPA_TAU_LADDER.iter().zip(context.ladder(&mut *prepared, &KAPPA_TAU_LADDER)) {
+            let t = t?;
             report.kappa_table.push(KappaRow { kappa_tau: kt, kappa_v: context.task.plan.kappa_v, duration_s: t.duration, lower_bound_s: t.lower_bound, energy: t.energy });
         }
     }

@@ -151,9 +151,15 @@ pub struct TaskFile {
     /// Interpolator id (default: the registry's default).
     #[serde(default)]
     pub interpolator: Option<String>,
+    /// Interpolator provider options.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub interpolator_options: BTreeMap<String, String>,
     /// Optimiser id (default: the registry's default).
     #[serde(default)]
     pub optimizer: Option<String>,
+    /// Optimiser provider options.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub optimizer_options: BTreeMap<String, String>,
     /// The mode's own section, handed verbatim to
     /// [`InteractionMode::load_task_section`](rpar_sdk::InteractionMode::load_task_section).
     pub mode_section: Box<RawValue>,

@@ -6,40 +6,12 @@
 use rpar_sdk::{DynamicsTerms, RobotError, RobotModel, robot::sgn};
 use serde::{Deserialize, Serialize};
 
-/// Per-joint gains. For the PD laws Kp is in N·m/rad and Kd in N·m·s/rad;
-/// for [`ControlLaw::ComputedTorque`] they are the outer-loop gains of the
-/// error dynamics ë + Kd ė + Kp e = 0 (1/s², 1/s).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Gains {
-    /// Proportional gains, one per joint.
-    pub kp: Vec<f64>,
-    /// Derivative gains, one per joint.
-    pub kd: Vec<f64>,
-}
-
-impl Gains {
-    /// The thesis' start gains (§6.4.2: Kp = 150, 100, 50, Kd = 100, 100, 50
-    /// for joints 1–3) with our wrist gains Kp = 20, Kd = 0.2 for joints 4–5
-    /// of the Scorbot ER-VII.
-    ///
-    /// The wrist links of the preset are massless with 0.001 kg·m² per axis
-    /// (≈ 0.002 kg·m² seen by joint 4): the arm's gains would give
-    /// Kd·T/I ≈ 250 at a 10 ms period — a discrete PD that explodes. Kp = 20
-    /// beats the 1 N·m Coulomb friction with ≈ 0.05 rad error; Kd = 0.2 gives
-    /// ζ ≈ 0.5 and Kd·T/I ≈ 1 at 10 ms.
-    ///
-    /// Caution: at a 10 ms period the thesis' base gain Kd₁ = 100 is itself
-    /// unstable with the arm upright (M₁₁ ≈ 0.2 kg·m², Kd·T/M₁₁ ≈ 5 > 2); use
-    /// a 1 ms period with these gains (see the crate README).
-    pub fn thesis_scorbot() -> Self {
-        Self { kp: vec![150.0, 100.0, 50.0, 20.0, 20.0], kd: vec![100.0, 100.0, 50.0, 0.2, 0.2] }
-    }
-
-    /// Number of joints.
-    pub fn dof(&self) -> usize {
-        self.kp.len()
-    }
-}
+/// Per-joint gains (the SDK's [`ControllerGains`](rpar_sdk::ControllerGains)):
+/// for the PD laws Kp is in N·m/rad and Kd in N·m·s/rad; for
+/// [`ControlLaw::ComputedTorque`] they are the outer-loop gains of the error
+/// dynamics ë + Kd ė + Kp e = 0 (1/s², 1/s). A robot suggests its own
+/// ([`RobotModel::default_gains`](rpar_sdk::RobotModel::default_gains)).
+pub use rpar_sdk::ControllerGains as Gains;
 
 /// Which control law turns the tracking error into a torque command.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]

@@ -18,7 +18,7 @@
 //! let q = JointTable::from_rows(&rows).unwrap();
 //! let zero = JointTable::zeros(11, 5);
 //! let reference = TimeSampled::new(0.01, q, zero.clone(), zero).unwrap();
-//! let mut config = SimConfig::default();
+//! let mut config = SimConfig::for_robot(&robot);
 //! config.law = rpar_pipeline::simulate::ControlLaw::PdGravity;
 //! let report = simulate(&robot, &reference, robot.limits(), &config).unwrap();
 //! assert!(report.completed() && report.max_ee_deviation() < 1e-6);
@@ -71,10 +71,25 @@ impl Default for SimConfig {
             max_substep: 1e-3,
             integrator: Integrator::Rk4,
             law: ControlLaw::Pd,
-            gains: Gains::thesis_scorbot(),
+            gains: Gains { kp: Vec::new(), kd: Vec::new() },
             halt_on_violation: true,
             cartesian_error: true,
         }
+    }
+}
+
+/// Gains of a robot that suggests none: Kp 50 N·m/rad, Kd 10 N·m·s/rad per joint.
+pub const FALLBACK_GAINS: (f64, f64) = (50.0, 10.0);
+
+impl SimConfig {
+    /// The default settings with `robot`'s suggested gains
+    /// ([`RobotModel::default_gains`]), else [`FALLBACK_GAINS`] on every
+    /// joint. ([`Default`] has no gains: a run with them fails with a
+    /// joint-count mismatch.)
+    pub fn for_robot(robot: &dyn RobotModel) -> Self {
+        let n = robot.dof();
+        let gains = robot.default_gains().filter(|g| g.fits(n)).unwrap_or_else(|| Gains::uniform(n, FALLBACK_GAINS.0, FALLBACK_GAINS.1));
+        Self { gains, ..Self::default() }
     }
 }
 

@@ -578,4 +578,7 @@ impl GeometricPath for CurveModel {
     fn arc_length_samples(&self, n: usize) -> Vec<f64> {
         self.path.arc_length_samples(n)
     }
+    fn param_at_length(&self, length: f64) -> f64 {
+        self.path.param_at_length(length)
+    }
 }

@@ -13,11 +13,16 @@
 //! `end_tangent` (dp/ds in m per unit s; default zero, §4.4); the natural and
 //! linear schemes ignore them.
 
-use nalgebra::{Point3, Vector3};
-use rpar_sdk::{FitOptions, GeometricPath, InterpError, Interpolator, KnotStamps, ProviderConfig, ProviderError};
+use nalgebra::{Point3, UnitQuaternion, Vector3};
+use rpar_sdk::{
+    FitOptions, GeometricPath, InterpError, Interpolator, KnotStamps, ProviderConfig, ProviderError, RotationProfile,
+    ScalarProfile, SmoothedCurve,
+};
 
 use crate::cubic::{self, CubicEnds, ScalarEnds, ScalarSpline};
+use crate::curve_model::{CurveModel, CurveModelOptions};
 use crate::linear;
+use crate::orientation::{RotationEnds, SphericalCubic};
 use crate::spline_path::{Scheme, SplinePath};
 
 /// The interpolating schemes offered as providers.
@@ -85,7 +90,7 @@ pub struct SplineInterpolator {
 
 impl SplineInterpolator {
     /// A provider of `scheme` that takes the stamps from each fit's options.
-    pub fn new(scheme: InterpScheme) -> Self {
+    pub const fn new(scheme: InterpScheme) -> Self {
         Self { scheme, stamps: None }
     }
 
@@ -168,5 +173,44 @@ impl Interpolator for SplineInterpolator {
         }
         let spline = self.scalar_spline(params, values)?;
         Ok(at.iter().map(|&a| spline.value(a)).collect())
+    }
+
+    /// The §5.3.2 curve model (robust least-squares B-spline, GCV knots);
+    /// the same for every scheme.
+    fn fit_smoothing(&self, samples: &[Point3<f64>]) -> Result<SmoothedCurve, InterpError> {
+        let model = CurveModel::fit(samples, &CurveModelOptions::default())?;
+        let (samples_used, interior_knots, noise_sigma) = (model.samples().len(), model.interior_knots(), model.noise_sigma());
+        Ok(SmoothedCurve { path: Box::new(model.into_path()), samples_used, interior_knots, noise_sigma })
+    }
+
+    /// [`scalar_spline`](Self::scalar_spline) as a profile.
+    fn fit_scalar(&self, params: &[f64], values: &[f64]) -> Result<Box<dyn ScalarProfile>, InterpError> {
+        Ok(Box::new(self.scalar_spline(params, values)?))
+    }
+
+    /// The spherical cubic (clamped: zero end angular velocity; natural:
+    /// one-sided end tangents); the linear scheme slerps between the keys.
+    fn fit_rotations(&self, params: &[f64], keys: &[UnitQuaternion<f64>]) -> Result<Box<dyn RotationProfile>, InterpError> {
+        let ends = match self.scheme {
+            InterpScheme::ClampedCubic => RotationEnds::Zero,
+            InterpScheme::NaturalCubic => RotationEnds::Free,
+            InterpScheme::Linear => return Ok(Box::new(crate::orientation::PiecewiseSlerp::fit(params, keys)?)),
+        };
+        Ok(Box::new(SphericalCubic::fit(params, keys, ends)?))
+    }
+}
+
+impl ScalarProfile for ScalarSpline {
+    fn value(&self, t: f64) -> f64 {
+        ScalarSpline::value(self, t)
+    }
+    fn d1(&self, t: f64) -> f64 {
+        ScalarSpline::d1(self, t)
+    }
+}
+
+impl RotationProfile for SphericalCubic {
+    fn rotation(&self, t: f64) -> UnitQuaternion<f64> {
+        self.eval(t)
     }
 }

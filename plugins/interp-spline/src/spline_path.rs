@@ -167,4 +167,8 @@ impl GeometricPath for SplinePath {
     fn arc_length_samples(&self, n: usize) -> Vec<f64> {
         self.table().samples(&self.poly, n)
     }
+
+    fn param_at_length(&self, length: f64) -> f64 {
+        SplinePath::param_at_length(self, length)
+    }
 }

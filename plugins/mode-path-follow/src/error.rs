@@ -9,6 +9,9 @@ pub enum PathFollowError {
     /// A step needs the curve model, which does not exist yet.
     #[error("no curve model yet: trace the curve first")]
     NoCurve,
+    /// The session has no interpolator to fit the curve and the orientations with.
+    #[error("no active interpolator: path following fits the traced curve and the EE orientations with the session's interpolator")]
+    NoInterpolator,
     /// Too few control points for the operation.
     #[error("need at least {needed} control points, have {got}")]
     TooFewControlPoints {

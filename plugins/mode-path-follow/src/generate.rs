@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use nalgebra::{Isometry3, Point3, Vector3};
 
 use crate::check::Obstacle;
-use crate::orientation::ArmPlane;
+use rpar_sdk::ArmPlane;
 use crate::synth::{GroundTruth, cfv_sweep, probe_rotation, trace};
 use crate::section::{PathFollowSection, ScriptStep};
 use crate::task::{PathFollowTask, TaskLaw, TaskPlan, TaskSimulation, TaskTuning};
@@ -44,7 +44,7 @@ fn script(gt: &GroundTruth, plane: &ArmPlane, interior_u: &[f64], gamma_deg: &[f
 
 /// The Scorbot's arm plane (D-H base at the origin, kδ = +35 mm for Table 6-1).
 pub fn scorbot_plane() -> ArmPlane {
-    ArmPlane { base: Isometry3::identity(), delta_k: 0.035 }
+    ArmPlane { base: Isometry3::identity(), lateral_offset: 0.035 }
 }
 
 fn trace_mm(gt: &GroundTruth, seed: u64) -> Vec<[f64; 3]> {
@@ -63,7 +63,8 @@ fn task(name: &str, mode_section: PathFollowSection) -> PathFollowTask {
         name: name.into(),
         robot: "robot/scorbot-er7".into(),
         mode: "mode/path-following".into(),
-        mode_options: BTreeMap::from([("robot".to_owned(), "scorbot-er7".to_owned())]),
+        mode_options: BTreeMap::new(),
+        interpolator: None,
         optimizer: Some("optimizer/log-barrier".into()),
         mode_section,
         plan: TaskPlan { segments: 100, kappa_tau: 0.631, kappa_v: 2.51, ladder: true, period_s: 0.01 },
@@ -124,6 +125,10 @@ pub fn case3_obstacles() -> Vec<Obstacle> {
 /// Case III (§6.5): the circle with an obstacle and an edge to avoid. The
 /// session first leaves a collision between control points, then fixes it
 /// in the modification mode (Fig. 6.9).
+///
+/// The session was recorded with natural-cubic orientation profiles (free
+/// β slope at the ends): with the clamped scheme's zero end slopes the tool
+/// meets the post near the start, so the task names `interp/natural-cubic`.
 pub fn case3() -> PathFollowTask {
     let gt = circle();
     let plane = scorbot_plane();
@@ -135,7 +140,7 @@ pub fn case3() -> PathFollowTask {
         let p = gt.point(u);
         s.push(ScriptStep::Insert { tip_mm: mm(&p), axis: axis(&plane, &p, &gt.normal(u), 22.0) });
     }
-    task("case3-circle", PathFollowSection {
+    let mut t = task("case3-circle", PathFollowSection {
         description: "Case study III (§6.5): circular curve on a plate with a post above it and a raised edge beyond it".into(),
         cfv_radius_mm: 60.0,
         tool_radius_mm: 12.0,
@@ -148,5 +153,7 @@ pub fn case3() -> PathFollowTask {
         cfv_sweep_mm: cfv_sweep(&gt, 40, 0.28, 0.04, 0.35).iter().map(mm).collect(),
         script: s,
         ground_truth: Some(gt),
-    })
+    });
+    t.interpolator = Some("interp/natural-cubic".into());
+    t
 }

@@ -6,8 +6,9 @@
 
 use std::collections::BTreeMap;
 
+use std::sync::Arc;
+
 use nalgebra::{Point3, UnitQuaternion, Vector3};
-use rpar_interp_spline::SplinePath;
 use rpar_sdk::mode::{IssueReason, ModePath, PathIssue, SampledPath};
 use rpar_sdk::{Frame, GeometricPath, IkError, JointTable, ModeError, Pose, RobotModel};
 
@@ -19,15 +20,15 @@ use crate::workflow::PathFollowMode;
 
 /// The curve model re-parameterised by normalised arc length `a ∈ [0, 1]`
 /// (eq. 5.4): `p(a) = c(u(a))` with `|dp/da| = L`, the curve length.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct ArcLengthPath {
-    curve: SplinePath,
+    curve: Arc<dyn GeometricPath>,
     length: f64,
 }
 
 impl ArcLengthPath {
     /// Wraps a curve model of length > 0.
-    pub fn new(curve: SplinePath) -> Self {
+    pub fn new(curve: Arc<dyn GeometricPath>) -> Self {
         let length = curve.arc_length();
         Self { curve, length }
     }

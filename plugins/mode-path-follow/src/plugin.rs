@@ -1,17 +1,20 @@
 //! The plugin door: registers `mode/path-following`.
 //!
-//! Config keys: `robot` (a robot spec for `rpar_robot_serial::load_robot`,
-//! e.g. `scorbot-er7`; enables the §5.3.1 5-DOF mapping) and `assets` (the
-//! assets root, default: this repository's `assets/`). Without `robot` the
-//! mode uses orientations as given (the SDK's `RobotModel` has no pose
-//! mapping call, so a reduced wrist can only be honoured for a `SerialRobot`).
-
-use std::path::PathBuf;
+//! The mode takes its robot and interpolator from the session
+//! ([`ModeContext`](rpar_sdk::mode::ModeContext)): the §5.3.1 reduced-wrist
+//! mapping follows [`RobotModel::tool_reach`](rpar_sdk::RobotModel::tool_reach),
+//! the curve model and the orientation profile come from the active
+//! interpolator. It has no configuration keys; `robot` and `assets` (which
+//! once loaded a private robot) are accepted and ignored so older task and
+//! session files still open.
 
 use rpar_sdk::registry::ModeKind;
 use rpar_sdk::{InteractionMode, ProviderConfig, ProviderError, ProviderInfo, Registry, RegistryError, RparPlugin};
 
 use crate::workflow::{PathFollowMode, Settings};
+
+/// Option keys of older files, accepted without effect.
+const IGNORED_KEYS: [&str; 2] = ["robot", "assets"];
 
 /// Registers the `mode/path-following` provider.
 #[derive(Clone, Copy, Debug, Default)]
@@ -31,14 +34,10 @@ impl RparPlugin for PathFollowPlugin {
         )?;
         registry.register::<ModeKind>(info, |cfg: &ProviderConfig| -> Result<Box<dyn InteractionMode>, ProviderError> {
             let fail = |m: String| ProviderError { id: "mode/path-following".into(), message: m };
-            let robot = match cfg.get("robot") {
-                Some(spec) => {
-                    let root = cfg.get("assets").map(PathBuf::from).unwrap_or_else(rpar_robot_serial::plugin::repo_assets_root);
-                    Some(rpar_robot_serial::load_robot(spec, &root).map_err(|e| fail(e.to_string()))?)
-                }
-                None => None,
-            };
-            Ok(Box::new(PathFollowMode::new(Settings::default(), robot).map_err(|e| fail(e.to_string()))?))
+            if let Some(key) = cfg.options.keys().find(|k| !IGNORED_KEYS.contains(&k.as_str())) {
+                return Err(fail(format!("unknown option {key:?} (the mode has none; its robot and interpolator are the session's)")));
+            }
+            Ok(Box::new(PathFollowMode::new(Settings::default()).map_err(|e| fail(e.to_string()))?))
         })?;
         Ok(())
     }

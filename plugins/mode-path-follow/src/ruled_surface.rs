@@ -2,8 +2,9 @@
 //! by arc length (eq. 5.4), rulings = the interpolated EE directions (eq. 5.6),
 //! ruling length ν = distance from the tool tip to the flange.
 
+use std::sync::Arc;
+
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use rpar_interp_spline::SplinePath;
 use rpar_sdk::GeometricPath;
 use serde::{Deserialize, Serialize};
 
@@ -27,16 +28,22 @@ pub struct DirectrixSample {
 
 /// The curve model and its `N_s + 1` arc-length samples. The samples do not
 /// change when orientations are edited, so they are computed once.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct Directrix {
-    path: SplinePath,
+    path: Arc<dyn GeometricPath>,
     length: f64,
     samples: Vec<DirectrixSample>,
 }
 
+impl std::fmt::Debug for Directrix {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Directrix").field("length", &self.length).field("n_s", &self.n_s()).finish_non_exhaustive()
+    }
+}
+
 impl Directrix {
     /// Samples `path` at `n_s + 1` points of equal arc length.
-    pub fn new(path: SplinePath, n_s: usize) -> Result<Self, PathFollowError> {
+    pub fn new(path: Arc<dyn GeometricPath>, n_s: usize) -> Result<Self, PathFollowError> {
         let n_s = n_s.max(1);
         let length = path.arc_length();
         if !(length.is_finite() && length > 0.0) {
@@ -74,7 +81,7 @@ impl Directrix {
     }
 
     /// The curve model.
-    pub fn path(&self) -> &SplinePath {
+    pub fn path(&self) -> &Arc<dyn GeometricPath> {
         &self.path
     }
 

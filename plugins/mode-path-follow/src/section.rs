@@ -12,7 +12,6 @@
 //! use mm and deg, named in the fields; obstacles are SI (`_si`).
 
 use nalgebra::{Point3, UnitQuaternion, Vector3};
-use rpar_robot_serial::SerialRobot;
 use rpar_sdk::mode::{ModeContext, ModeResponse, SectionError};
 use rpar_sdk::{Frame, Pose, ProbeAction, ProbeEvent};
 use serde::{Deserialize, Serialize};
@@ -227,10 +226,11 @@ pub struct ReplayError {
 }
 
 /// Replays the section's session through a fresh [`PathFollowMode`] for
-/// `robot` (the §5.3.1 mapping); returns the mode and the number of swept
-/// issues after each event group.
-pub fn replay_section(section: &PathFollowSection, robot: Option<SerialRobot>, ctx: &ModeContext<'_>) -> Result<(PathFollowMode, Vec<usize>), ReplayError> {
-    let mut mode = PathFollowMode::new(section.settings(), robot).map_err(|error| ReplayError { group: 0, error })?;
+/// the session's robot and interpolator in `ctx` (the §5.3.1 mapping, the
+/// curve model and the orientation profile); returns the mode and the
+/// number of swept issues after each event group.
+pub fn replay_section(section: &PathFollowSection, ctx: &ModeContext<'_>) -> Result<(PathFollowMode, Vec<usize>), ReplayError> {
+    let mut mode = PathFollowMode::new(section.settings()).map_err(|error| ReplayError { group: 0, error })?;
     mode.set_ground_truth(section.ground_truth.clone());
     let mut log = Vec::new();
     for (group, events) in section.event_groups().iter().enumerate() {
@@ -247,7 +247,7 @@ pub fn replay_section(section: &PathFollowSection, robot: Option<SerialRobot>, c
 pub fn load_section(mode: &mut PathFollowMode, ron_text: &str, ctx: &ModeContext<'_>) -> Result<ModeResponse, SectionError> {
     let section = PathFollowSection::from_ron(ron_text)?;
     section.validate(ctx.robot.map(|r| r.dof()))?;
-    let (m, _) = replay_section(&section, mode.robot().cloned(), ctx).map_err(|e| {
+    let (m, _) = replay_section(&section, ctx).map_err(|e| {
         let field = if e.group == 0 { "trace_mm".to_owned() } else { format!("script[{}]", e.group - 1) };
         field_error(&field, e.error.to_string())
     })?;

@@ -8,7 +8,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::orientation::ArmPlane;
+use rpar_sdk::ArmPlane;
 
 /// A ground-truth curve `u ∈ [0, 1]` with the normal of its surface (mm, deg at the file edge).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -142,7 +142,7 @@ pub fn cfv_sweep(gt: &GroundTruth, stations: usize, height: f64, dh: f64, spread
 /// `o = cos γ N + sin γ r̂⊥`: the surface normal N tilted by γ (rad) towards
 /// the arm plane's outward direction r̂ (negative γ: towards the base axis).
 pub fn probe_rotation(plane: &ArmPlane, p: &Point3<f64>, normal: &Vector3<f64>, gamma: f64) -> Option<UnitQuaternion<f64>> {
-    let (r, _) = plane.axes(p).ok()?;
+    let (r, _) = plane.axes(p)?;
     let rp = (r - normal * r.dot(normal)).try_normalize(1e-9)?;
     let o = normal * gamma.cos() + rp * gamma.sin();
     UnitQuaternion::rotation_between(&Vector3::z(), &(-o)).or_else(|| Some(UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)))

@@ -11,10 +11,8 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use rpar_optim_logbarrier::LogBarrierOptimizer;
-use rpar_robot_serial::SerialRobot;
 use rpar_sdk::mode::ModeContext;
-use rpar_sdk::{JointPath, Optimizer, OptimizerParams, RobotModel, Trajectory};
+use rpar_sdk::{JointPath, Optimizer, OptimizerParams, Trajectory};
 use serde::{Deserialize, Serialize};
 
 use crate::check::SweepIssue;
@@ -90,8 +88,12 @@ pub struct PathFollowTask {
     pub robot: String,
     /// Mode provider id (`mode/path-following`).
     pub mode: String,
-    /// Mode options: `robot` = the robot spec for the §5.3.1 5-DOF mapping.
+    /// Mode options (none; the mode takes the session's robot and interpolator).
     pub mode_options: BTreeMap<String, String>,
+    /// Interpolator provider id (default: the registry's): it fits the
+    /// curve model and the orientation profile.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interpolator: Option<String>,
     /// Optimiser provider id.
     pub optimizer: Option<String>,
     /// The mode's section.
@@ -163,11 +165,11 @@ pub struct TaskOutcome {
     pub control_points: usize,
 }
 
-/// Replays the task's session through a fresh [`PathFollowMode`]; errors of
-/// individual events are returned with the script step that caused them.
-pub fn replay(task: &PathFollowTask, robot: &SerialRobot) -> Result<(PathFollowMode, Vec<usize>), PathFollowError> {
-    let ctx = ModeContext { robot: Some(robot), interpolator: None };
-    replay_section(&task.mode_section, Some(robot.clone()), &ctx).map_err(|e| PathFollowError::Task {
+/// Replays the task's session through a fresh [`PathFollowMode`] with the
+/// session's providers in `ctx`; errors of individual events are returned
+/// with the script step that caused them.
+pub fn replay(task: &PathFollowTask, ctx: &ModeContext<'_>) -> Result<(PathFollowMode, Vec<usize>), PathFollowError> {
+    replay_section(&task.mode_section, ctx).map_err(|e| PathFollowError::Task {
         file: task.name.clone(),
         message: format!("script step {} ({:?}): {}", e.group, e.group.checked_sub(1).and_then(|i| task.mode_section.script.get(i)), e.error),
     })
@@ -182,10 +184,12 @@ pub fn tracking_accuracy(mode: &PathFollowMode, gt: &GroundTruth) -> Result<Trac
     Ok(TrackingAccuracy { mean: mean(&dist), max: dist.iter().copied().fold(0.0, f64::max), trace_mean: mean(&trace) })
 }
 
-/// Replays and plans a task end to end: session → ruled surface (must be
-/// collision-free) → IK joint path → log-barrier TOPP with the task's κ.
-pub fn run_task(task: &PathFollowTask, robot: &SerialRobot) -> Result<TaskOutcome, PathFollowError> {
-    let (mode, issue_log) = replay(task, robot)?;
+/// Replays and plans a task end to end with the session's providers:
+/// session → ruled surface (must be collision-free) → IK joint path →
+/// `optimizer` with the task's κ.
+pub fn run_task(task: &PathFollowTask, ctx: &ModeContext<'_>, optimizer: &dyn Optimizer) -> Result<TaskOutcome, PathFollowError> {
+    let robot = ctx.robot.ok_or_else(|| PathFollowError::Task { file: task.name.clone(), message: "no robot model".into() })?;
+    let (mode, issue_log) = replay(task, ctx)?;
     let gt = task.mode_section.ground_truth.as_ref().ok_or_else(|| PathFollowError::Task { file: task.name.clone(), message: "no ground truth".into() })?;
     let tracking = tracking_accuracy(&mode, gt)?;
     let surface = mode.surface().ok_or(PathFollowError::NoOrientation { k: 0 })?;
@@ -202,7 +206,7 @@ pub fn run_task(task: &PathFollowTask, robot: &SerialRobot) -> Result<TaskOutcom
     let opts = JointPathOptions { n_segments: task.plan.segments, ..JointPathOptions::default() };
     let jp = joint_path(robot, &pose, &seed, &opts)?;
     let params = OptimizerParams { kappa_tau: task.plan.kappa_tau, kappa_v: task.plan.kappa_v, ..OptimizerParams::default() };
-    let trajectory = LogBarrierOptimizer.optimize(robot, &jp.path, robot.limits(), &params)?;
+    let trajectory = optimizer.optimize(robot, &jp.path, robot.limits(), &params)?;
     let lim = robot.limits().joints();
     let ratio = |t: &rpar_sdk::JointTable, f: &dyn Fn(usize) -> f64| t.iter_rows().flat_map(|r| r.iter().enumerate().map(|(j, v)| v.abs() / f(j)).collect::<Vec<_>>()).fold(0.0, f64::max);
     let torque_ratio = ratio(&trajectory.tau, &|j| lim[j].torque_max.abs().max(lim[j].torque_min.abs()));

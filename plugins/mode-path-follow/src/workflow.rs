@@ -6,12 +6,12 @@
 //! After each orientation edit the ruled surface and its swept check are
 //! regenerated ([`PathFollowMode::rebuild`]).
 
+use std::sync::Arc;
+
 use nalgebra::{Point3, Rotation3, UnitQuaternion, Vector3};
-use rpar_interp_spline::{CurveModel, CurveModelOptions};
-use rpar_robot_serial::SerialRobot;
 use rpar_sdk::mode::{IssueReason, ModeContext, ModePath, ModeResponse, ParamValue, Parameter, PathIssue, PathRequest, SampledPath, SectionError, StepInfo};
 use rpar_sdk::overlay::{OverlayItem, Shape, Style};
-use rpar_sdk::{FitOptions, Frame, GeometricPath, InteractionMode, ModeError, Overlay, Pose, ProbeAction, ProbeEvent, Rgba, RobotModel};
+use rpar_sdk::{FitOptions, Frame, GeometricPath, InteractionMode, Interpolator, ModeError, Overlay, Pose, ProbeAction, ProbeEvent, Rgba, RobotModel};
 use serde::{Deserialize, Serialize};
 
 use crate::cfv::Cfv;
@@ -19,7 +19,7 @@ use crate::check::{Obstacle, SweepIssue, SweepModel, SweepReason, check_ruling, 
 use crate::control_point::{ControlPoint, renumber};
 use crate::error::PathFollowError;
 use crate::frames::{first_frame, transport};
-use crate::orientation::{ArmPlane, OrientationProfile, WristModel, orientation_at};
+use crate::orientation::{ArmPlaneExt, OrientationProfile, WristModel, orientation_at};
 use crate::ruled_surface::{Directrix, RuledSurface};
 use crate::synth::GroundTruth;
 
@@ -128,7 +128,7 @@ pub struct CurveStats {
 #[derive(Clone)]
 pub struct PathFollowMode {
     settings: Settings,
-    robot: Option<SerialRobot>,
+    /// Read off the session's robot ([`Self::bind_robot`]).
     wrist: WristModel,
     step: Step,
     trace: Vec<Point3<f64>>,
@@ -159,16 +159,13 @@ fn tip_of(e: &ProbeEvent) -> Option<(Point3<f64>, UnitQuaternion<f64>)> {
 }
 
 impl PathFollowMode {
-    /// A mode for `robot` (a reduced-wrist `SerialRobot` gets the §5.3.1
-    /// mapping; `None` or another robot: orientations as given).
-    pub fn new(settings: Settings, robot: Option<SerialRobot>) -> Result<Self, PathFollowError> {
-        let wrist = robot.as_ref().and_then(ArmPlane::from_robot).map_or(WristModel::Full, WristModel::Reduced);
-        let nu_robot = robot.as_ref().and_then(|r| tool_length(r));
+    /// A mode with no robot bound yet: the session's robot is read from
+    /// each event's [`ModeContext`] ([`Self::bind_robot`]).
+    pub fn new(settings: Settings) -> Result<Self, PathFollowError> {
         Ok(Self {
             cfv: Cfv::empty(settings.cfv_radius)?,
             settings,
-            robot,
-            wrist,
+            wrist: WristModel::Full,
             step: Step::Trace,
             trace: Vec::new(),
             recording: false,
@@ -184,9 +181,17 @@ impl PathFollowMode {
             surface: None,
             issues: Vec::new(),
             tip: None,
-            nu_robot,
+            nu_robot: None,
             ground_truth: None,
         })
+    }
+
+    /// Takes the wrist model (§5.3.1: [`RobotModel::tool_reach`]) and the
+    /// tool length ν ([`RobotModel::tool_length`]) from the session's robot.
+    /// Called on every event, so a robot swapped in the session is followed.
+    pub fn bind_robot(&mut self, robot: Option<&dyn RobotModel>) {
+        self.wrist = WristModel::of(robot);
+        self.nu_robot = robot.and_then(|r| r.tool_length());
     }
 
     /// Settings.
@@ -254,11 +259,6 @@ impl PathFollowMode {
         self.settings.nu.or(self.nu_robot).unwrap_or(0.15)
     }
 
-    /// The reduced-wrist robot, if any.
-    pub fn robot(&self) -> Option<&SerialRobot> {
-        self.robot.as_ref()
-    }
-
     /// The ground truth of the traced curve (from a task section), if known.
     pub fn ground_truth(&self) -> Option<&GroundTruth> {
         self.ground_truth.as_ref()
@@ -271,6 +271,7 @@ impl PathFollowMode {
 
     /// [`InteractionMode::handle`] with the mode's own error type.
     pub fn handle_event(&mut self, event: &ProbeEvent, ctx: &ModeContext<'_>) -> Result<ModeResponse, PathFollowError> {
+        self.bind_robot(ctx.robot);
         self.handle_inner(event, ctx)
     }
 
@@ -279,16 +280,17 @@ impl PathFollowMode {
         self.redo.clear();
     }
 
-    /// Fits the curve model to the trace (§5.3.2) and samples it (eq. 5.4).
-    pub fn fit_curve(&mut self) -> Result<(), PathFollowError> {
-        let model = CurveModel::fit(&self.trace, &CurveModelOptions::default())?;
+    /// Fits the curve model to the trace with the session's interpolator
+    /// (§5.3.2, [`Interpolator::fit_smoothing`]) and samples it (eq. 5.4).
+    pub fn fit_curve(&mut self, interp: &dyn Interpolator) -> Result<(), PathFollowError> {
+        let model = interp.fit_smoothing(&self.trace)?;
         let stats = CurveStats {
-            samples: model.samples().len(),
-            interior_knots: model.interior_knots(),
-            noise_sigma: model.noise_sigma(),
-            length: model.path().arc_length(),
+            samples: model.samples_used,
+            interior_knots: model.interior_knots,
+            noise_sigma: model.noise_sigma,
+            length: model.path.arc_length(),
         };
-        let d = Directrix::new(model.into_path(), self.settings.n_s)?;
+        let d = Directrix::new(Arc::from(model.path), self.settings.n_s)?;
         // CP_1 and CP_Nk are the start and the end of the curve (§5.3.4.1).
         let alpha = self.settings.alpha;
         let (first, last) = (d.samples()[0].p, d.samples()[d.n_s()].p);
@@ -359,12 +361,8 @@ impl PathFollowMode {
     }
 
     /// The pose of control point `i` with rotation `q`.
-    fn reachable(&self, i: usize, q: &UnitQuaternion<f64>, ctx_robot: Option<&dyn RobotModel>) -> Result<(), PathFollowError> {
+    fn reachable(&self, i: usize, q: &UnitQuaternion<f64>, robot: Option<&dyn RobotModel>) -> Result<(), PathFollowError> {
         let cp = &self.plan.cps[i];
-        let robot: Option<&dyn RobotModel> = match &self.robot {
-            Some(r) => Some(r),
-            None => ctx_robot,
-        };
         if let Some(robot) = robot {
             let seed = if self.settings.ik_seed.len() == robot.dof() { self.settings.ik_seed.clone() } else { vec![0.0; robot.dof()] };
             let pose = Pose::from_parts(Frame::Base, Frame::EndEffector, cp.p.coords, *q);
@@ -386,24 +384,34 @@ impl PathFollowMode {
     /// probe rotation: 5-DOF mapping, inclination range, reachability and the
     /// swept check at the point; then regenerates the ruled surface if all
     /// orientations are set. An error leaves the plan unchanged.
-    pub fn set_orientation(&mut self, i: usize, probe: &UnitQuaternion<f64>, ctx_robot: Option<&dyn RobotModel>) -> Result<(), PathFollowError> {
+    pub fn set_orientation(&mut self, i: usize, probe: &UnitQuaternion<f64>, ctx: &ModeContext<'_>) -> Result<(), PathFollowError> {
+        self.bind_robot(ctx.robot);
         let cp = self.plan.cps.get(i).ok_or(PathFollowError::NoSuchControlPoint(i + 1))?;
-        let ee = orientation_at(cp, probe, &self.wrist, self.robot.as_ref())?;
-        self.reachable(i, &ee.rotation, ctx_robot)?;
+        let ee = orientation_at(cp, probe, &self.wrist, ctx.robot)?;
+        self.reachable(i, &ee.rotation, ctx.robot)?;
+        let before = self.plan.clone();
         self.snapshot();
         let cp = &mut self.plan.cps[i];
         cp.o = Some(ee.o);
         cp.beta = Some(ee.beta);
         self.plan.rotations[i] = Some(ee.rotation);
-        self.rebuild()
+        if let Err(e) = self.rebuild(ctx) {
+            // An error leaves the plan unchanged.
+            self.plan = before;
+            self.undo.pop();
+            self.rebuild(ctx).ok();
+            return Err(e);
+        }
+        Ok(())
     }
 
-    /// Regenerates the orientation profile, the ruled surface (eq. 5.6–5.7)
-    /// and its swept check; clears them if some orientation is still unset.
-    pub fn rebuild(&mut self) -> Result<(), PathFollowError> {
-        let Some(d) = self.directrix.as_ref() else {
+    /// Refits the orientation profile with the session's interpolator and
+    /// regenerates the ruled surface (eq. 5.6–5.7) and its swept check;
+    /// clears them if some orientation is still unset.
+    pub fn rebuild(&mut self, ctx: &ModeContext<'_>) -> Result<(), PathFollowError> {
+        if self.directrix.is_none() {
             return Err(PathFollowError::NoCurve);
-        };
+        }
         let rotations: Option<Vec<UnitQuaternion<f64>>> = self.plan.rotations.iter().copied().collect();
         let Some(rotations) = rotations else {
             self.profile = None;
@@ -411,11 +419,21 @@ impl PathFollowMode {
             self.issues.clear();
             return Ok(());
         };
-        let profile = self.centred_roll(OrientationProfile::fit(&self.wrist, &self.plan.cps, &rotations)?);
-        let surface = RuledSurface::build(d, &profile, self.nu())?;
+        let interp = ctx.interpolator.ok_or(PathFollowError::NoInterpolator)?;
+        let profile = OrientationProfile::fit(&self.wrist, &self.plan.cps, &rotations, interp)?;
+        self.profile = Some(self.centred_roll(profile, ctx.robot));
+        self.rebuild_surface()
+    }
+
+    /// Regenerates the ruled surface and its swept check from the present
+    /// profile (after a change of ν, the tool radius or the CFV).
+    fn rebuild_surface(&mut self) -> Result<(), PathFollowError> {
+        let (Some(d), Some(profile)) = (self.directrix.as_ref(), self.profile.as_ref()) else {
+            return Ok(());
+        };
+        let surface = RuledSurface::build(d, profile, self.nu())?;
         let cfv = (!self.cfv.is_empty()).then_some(&self.cfv);
         self.issues = check_surface(&surface, &self.settings.sweep, cfv, &self.settings.obstacles, &self.plan.cps);
-        self.profile = Some(profile);
         self.surface = Some(surface);
         Ok(())
     }
@@ -424,14 +442,14 @@ impl PathFollowMode {
     /// EE y-axis signs ±n̂ of a β profile keep the one whose IK at the first
     /// control point stays farthest inside the joint ranges (the probe's roll
     /// can put the roll joint at ±π, on its range limit).
-    fn centred_roll(&self, profile: OrientationProfile) -> OrientationProfile {
-        let (OrientationProfile::Beta { beta, plane, sigma }, Some(robot), Some(cp)) = (&profile, &self.robot, self.plan.cps.first()) else {
+    fn centred_roll(&self, profile: OrientationProfile, robot: Option<&dyn RobotModel>) -> OrientationProfile {
+        let (OrientationProfile::Beta { beta, plane, sigma }, Some(robot), Some(cp)) = (&profile, robot, self.plan.cps.first()) else {
             return profile;
         };
         let seed = if self.settings.ik_seed.len() == robot.dof() { self.settings.ik_seed.clone() } else { vec![0.0; robot.dof()] };
         let limits = robot.limits().joints();
         let margin = |sg: f64| -> Option<f64> {
-            let r = plane.rotation(&cp.p, beta.beta(cp.a), sg).ok()?;
+            let r = plane.rotation_at(&cp.p, beta.value(cp.a), sg).ok()?;
             let q = robot.ik(&Pose::from_parts(Frame::Base, Frame::EndEffector, cp.p.coords, r), &seed).ok()?.into_iter().next()?;
             Some(q.iter().zip(limits).map(|(v, l)| (v - l.position_min).min(l.position_max - v)).fold(f64::INFINITY, f64::min))
         };
@@ -443,29 +461,29 @@ impl PathFollowMode {
     }
 
     /// Undo the last control-point edit.
-    pub fn undo(&mut self) -> Result<bool, PathFollowError> {
+    pub fn undo(&mut self, ctx: &ModeContext<'_>) -> Result<bool, PathFollowError> {
         let Some(prev) = self.undo.pop() else { return Ok(false) };
         self.redo.push(std::mem::replace(&mut self.plan, prev));
-        self.after_restore()?;
+        self.after_restore(ctx)?;
         Ok(true)
     }
 
     /// Redo the last undone edit.
-    pub fn redo(&mut self) -> Result<bool, PathFollowError> {
+    pub fn redo(&mut self, ctx: &ModeContext<'_>) -> Result<bool, PathFollowError> {
         let Some(next) = self.redo.pop() else { return Ok(false) };
         self.undo.push(std::mem::replace(&mut self.plan, next));
-        self.after_restore()?;
+        self.after_restore(ctx)?;
         Ok(true)
     }
 
-    fn after_restore(&mut self) -> Result<(), PathFollowError> {
+    fn after_restore(&mut self, ctx: &ModeContext<'_>) -> Result<(), PathFollowError> {
         if self.plan.cps.iter().all(|c| c.r.is_none()) {
             self.frames = None;
         }
         if self.step == Step::Orient {
             self.next_orient = self.plan.rotations.iter().position(Option::is_none).unwrap_or(self.plan.rotations.len());
         }
-        self.rebuild()
+        self.rebuild(ctx)
     }
 
     /// Adds a CFV sphere at `x` if it is at least the spacing from the last one.
@@ -488,11 +506,11 @@ impl PathFollowMode {
         ModeResponse::StepChanged { to: to.id().into() }
     }
 
-    fn next_step(&mut self) -> Result<ModeResponse, PathFollowError> {
+    fn next_step(&mut self, ctx: &ModeContext<'_>) -> Result<ModeResponse, PathFollowError> {
         match self.step {
             Step::Trace => {
                 self.recording = false;
-                self.fit_curve()?;
+                self.fit_curve(ctx.interpolator.ok_or(PathFollowError::NoInterpolator)?)?;
                 Ok(self.go(Step::Cfv))
             }
             Step::Cfv => {
@@ -539,7 +557,7 @@ impl PathFollowMode {
         };
         let need_tip = || tip.ok_or_else(|| PathFollowError::InvalidInput("the probe is not tracked".into()));
         match (self.step, action) {
-            (_, ProbeAction::NextStep) | (_, ProbeAction::Confirm) => self.next_step(),
+            (_, ProbeAction::NextStep) | (_, ProbeAction::Confirm) => self.next_step(ctx),
             (_, ProbeAction::PreviousStep) => {
                 let i = Step::ALL.iter().position(|s| *s == self.step).unwrap_or(0);
                 Ok(if i == 0 { ModeResponse::Unchanged } else { self.go(Step::ALL[i - 1]) })
@@ -578,8 +596,8 @@ impl PathFollowMode {
                 let i = self.insert_control_point(j)?;
                 if self.step == Step::Modify {
                     // A new point in modification mode takes the probe's orientation.
-                    if let Err(err) = self.set_orientation(i, &q, ctx.robot) {
-                        self.undo()?;
+                    if let Err(err) = self.set_orientation(i, &q, ctx) {
+                        self.undo(ctx)?;
                         self.redo.clear();
                         return Err(err);
                     }
@@ -593,14 +611,14 @@ impl PathFollowMode {
                 let (p, _) = need_tip()?;
                 let i = self.nearest_cp(&p).ok_or(PathFollowError::TooFewControlPoints { needed: 1, got: 0 })?;
                 self.delete_control_point(i)?;
-                self.rebuild()?;
+                self.rebuild(ctx)?;
                 Ok(ModeResponse::PathChanged)
             }
             (Step::Create | Step::Modify | Step::Orient, ProbeAction::Undo) => {
-                Ok(if self.undo()? { ModeResponse::PathChanged } else { ModeResponse::Unchanged })
+                Ok(if self.undo(ctx)? { ModeResponse::PathChanged } else { ModeResponse::Unchanged })
             }
             (Step::Create | Step::Modify | Step::Orient, ProbeAction::Redo) => {
-                Ok(if self.redo()? { ModeResponse::PathChanged } else { ModeResponse::Unchanged })
+                Ok(if self.redo(ctx)? { ModeResponse::PathChanged } else { ModeResponse::Unchanged })
             }
             (Step::Frame, ProbeAction::Primary) => {
                 let (p, _) = need_tip()?;
@@ -613,7 +631,7 @@ impl PathFollowMode {
                 if i >= self.plan.cps.len() {
                     return Ok(self.go(Step::Modify));
                 }
-                self.set_orientation(i, &q, ctx.robot)?;
+                self.set_orientation(i, &q, ctx)?;
                 self.next_orient = self.plan.rotations.iter().position(Option::is_none).unwrap_or(self.plan.cps.len());
                 if self.next_orient >= self.plan.cps.len() {
                     return Ok(self.go(Step::Modify));
@@ -623,23 +641,12 @@ impl PathFollowMode {
             (Step::Modify, ProbeAction::Secondary) => {
                 let (p, q) = need_tip()?;
                 let i = self.nearest_cp(&p).ok_or(PathFollowError::TooFewControlPoints { needed: 1, got: 0 })?;
-                self.set_orientation(i, &q, ctx.robot)?;
+                self.set_orientation(i, &q, ctx)?;
                 Ok(ModeResponse::PathChanged)
             }
             (s, a) => not_allowed(a, s),
         }
     }
-}
-
-/// ν for a robot: distance from the tool tip (EE) to the wrist centre (the
-/// origin of the second-to-last link frame) at q = 0 clamped into the ranges.
-pub fn tool_length(robot: &dyn RobotModel) -> Option<f64> {
-    let q: Vec<f64> = robot.limits().joints().iter().map(|l| 0f64.clamp(l.position_min, l.position_max)).collect();
-    let fk = robot.fk(&q).ok()?;
-    let n = fk.links.len();
-    let wrist = fk.links.get(n.checked_sub(2)?)?;
-    let d = (fk.end_effector.translation.vector - wrist.translation.vector).norm();
-    (d > 1e-6).then_some(d)
 }
 
 impl InteractionMode for PathFollowMode {
@@ -660,7 +667,7 @@ impl InteractionMode for PathFollowMode {
     }
 
     fn handle(&mut self, event: &ProbeEvent, ctx: &ModeContext<'_>) -> Result<ModeResponse, ModeError> {
-        match self.handle_inner(event, ctx) {
+        match self.handle_event(event, ctx) {
             Ok(r) => Ok(r),
             Err(PathFollowError::InvalidInput(m)) if m.starts_with("action ") => Err(ModeError::NotAllowed {
                 action: event.action.map(|a| a.to_string()).unwrap_or_default(),
@@ -684,11 +691,7 @@ impl InteractionMode for PathFollowMode {
     }
 
     fn sample_path(&self, path: &dyn GeometricPath, s: &[f64], ctx: &ModeContext<'_>) -> Result<SampledPath, ModeError> {
-        let robot: &dyn RobotModel = match (ctx.robot, &self.robot) {
-            (Some(r), _) => r,
-            (None, Some(r)) => r,
-            (None, None) => return Err(ModeError::Rejected("no active robot model".into())),
-        };
+        let robot = ctx.robot.ok_or_else(|| ModeError::Rejected("no active robot model".into()))?;
         crate::planning::sample(self, path, s, robot)
     }
 
@@ -758,7 +761,7 @@ impl InteractionMode for PathFollowMode {
             _ => return Err(bad("no such parameter")),
         }
         if self.directrix.is_some() {
-            self.rebuild().map_err(ModeError::from)?;
+            self.rebuild_surface().map_err(ModeError::from)?;
         }
         Ok(())
     }

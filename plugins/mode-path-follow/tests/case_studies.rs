@@ -3,18 +3,39 @@
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rpar_interp_spline::cubic::ScalarEnds;
-use rpar_interp_spline::orientation::AngleProfile;
+use std::sync::Arc;
+
+use rpar_interp_spline::{InterpScheme, SplineInterpolator};
+use rpar_optim_logbarrier::LogBarrierOptimizer;
 use rpar_mode_path_follow::generate;
 use rpar_mode_path_follow::synth::gaussian;
 use rpar_mode_path_follow::task::{PathFollowTask, replay, run_task};
 use rpar_mode_path_follow::{OrientationProfile, PathFollowError, RuledSurface, indicatrix};
 use rpar_robot_serial::{SerialRobot, load_robot, plugin::repo_assets_root};
 use rpar_sdk::mode::ModeContext;
-use rpar_sdk::{Frame, InteractionMode, ModeError, Pose, ProbeAction, ProbeEvent, RobotModel};
+use rpar_sdk::{Frame, InteractionMode, Interpolator, ModeError, Pose, ProbeAction, ProbeEvent, RobotModel};
 
 fn robot() -> SerialRobot {
     load_robot("scorbot-er7", &repo_assets_root()).expect("preset")
+}
+
+/// The registry's default interpolator (`interp/clamped-cubic`), and the
+/// natural cubic case III names.
+const CLAMPED: SplineInterpolator = SplineInterpolator::new(InterpScheme::ClampedCubic);
+const NATURAL: SplineInterpolator = SplineInterpolator::new(InterpScheme::NaturalCubic);
+
+fn ctx(robot: &SerialRobot) -> ModeContext<'_> {
+    ModeContext { robot: Some(robot), interpolator: Some(&CLAMPED) }
+}
+
+/// The providers the task names.
+fn ctx_for<'a>(robot: &'a SerialRobot, task: &PathFollowTask) -> ModeContext<'a> {
+    let interp: &'static SplineInterpolator = match task.interpolator.as_deref() {
+        None | Some("interp/clamped-cubic") => &CLAMPED,
+        Some("interp/natural-cubic") => &NATURAL,
+        Some(other) => panic!("the test knows no {other}"),
+    };
+    ModeContext { robot: Some(robot), interpolator: Some(interp) }
 }
 
 fn shipped(name: &str) -> PathFollowTask {
@@ -36,7 +57,7 @@ fn shipped_task_files_equal_the_generator_output() {
 fn end_to_end(name: &str) {
     let robot = robot();
     let task = shipped(name);
-    let out = run_task(&task, &robot).expect("plans");
+    let out = run_task(&task, &ctx_for(&robot, &task), &LogBarrierOptimizer).expect("plans");
     println!(
         "{name}: tracking mean {:.3} mm max {:.3} mm (raw trace {:.3} mm); duration {:.3} s; |τ|/τmax {:.3}; |q̇|/q̇max {:.3}; indicatrix turning {:.3} rad; σ_min {:.3} at a = {:.3} (joint {}); issues per step {:?}",
         out.tracking.mean * 1e3,
@@ -69,7 +90,9 @@ fn case2_s_curve_end_to_end() {
 #[test]
 fn case3_circle_end_to_end_and_the_modification_fixes_a_collision() {
     end_to_end("case3-circle");
-    let (mode, log) = replay(&shipped("case3-circle"), &robot()).expect("replays");
+    let robot = robot();
+    let task = shipped("case3-circle");
+    let (mode, log) = replay(&task, &ctx_for(&robot, &task)).expect("replays");
     // After the initial orientations the EE hits the post between control
     // points (Fig. 6.9a); the insertions of the modification mode fix it.
     let orient_done = log.len() - 3;
@@ -82,7 +105,8 @@ fn case3_circle_end_to_end_and_the_modification_fixes_a_collision() {
 fn planned_orientations_are_reachable_by_the_5dof_wrist() {
     let robot = robot();
     for name in ["case2-s-curve", "case3-circle"] {
-        let (mode, _) = replay(&shipped(name), &robot).expect("replays");
+        let task = shipped(name);
+        let (mode, _) = replay(&task, &ctx_for(&robot, &task)).expect("replays");
         let surface = mode.surface().expect("surface");
         for r in surface.rulings().iter().step_by(10) {
             // The pose is a fixed point of the §5.3.1 mapping and has an exact IK solution.
@@ -102,7 +126,7 @@ fn tip(p: Point3<f64>, q: UnitQuaternion<f64>, action: ProbeAction) -> ProbeEven
 #[test]
 fn an_orientation_outside_the_inclination_range_is_rejected_with_a_message() {
     let robot = robot();
-    let (mut mode, _) = replay(&shipped("case2-s-curve"), &robot).expect("replays");
+    let (mut mode, _) = replay(&shipped("case2-s-curve"), &ctx(&robot)).expect("replays");
     let cp = mode.control_points()[2].clone();
     let before = mode.control_points().to_vec();
     // Probe tilted 45° from the normal (α = 30°) inside the arm plane.
@@ -111,24 +135,26 @@ fn an_orientation_outside_the_inclination_range_is_rejected_with_a_message() {
     let (r, _) = plane.axes(&cp.p).expect("plane");
     let o = (n * 45f64.to_radians().cos() + (r - n * r.dot(&n)).normalize() * 45f64.to_radians().sin()).normalize();
     let q = UnitQuaternion::rotation_between(&Vector3::z(), &(-o)).expect("rotation");
-    let ctx = ModeContext { robot: Some(&robot), interpolator: None };
-    let err = mode.handle(&tip(cp.p, q, ProbeAction::Secondary), &ctx).expect_err("rejected");
+    let err = mode.handle(&tip(cp.p, q, ProbeAction::Secondary), &ctx(&robot)).expect_err("rejected");
     let ModeError::Rejected(msg) = err else { panic!("{err:?}") };
     assert!(msg.contains("outside its inclination range") && msg.contains("α = 30.0°"), "{msg}");
     assert_eq!(mode.control_points(), &before[..], "a rejected edit leaves the plan unchanged");
-    let direct = mode.set_orientation(2, &q, Some(&robot)).expect_err("rejected");
+    let direct = mode.set_orientation(2, &q, &ctx(&robot)).expect_err("rejected");
     assert!(matches!(direct, PathFollowError::InclinationExceeded { k: 3, .. }), "{direct:?}");
 }
 
-fn mode_plane(robot: &SerialRobot) -> rpar_mode_path_follow::ArmPlane {
-    rpar_mode_path_follow::ArmPlane::from_robot(robot).expect("reduced wrist")
+fn mode_plane(robot: &SerialRobot) -> rpar_sdk::ArmPlane {
+    match robot.tool_reach() {
+        rpar_sdk::ToolReach::ArmPlane(plane) => plane,
+        rpar_sdk::ToolReach::Full => panic!("the Scorbot has a reduced wrist"),
+    }
 }
 
 #[test]
 fn modification_mode_delete_insert_undo_redo() {
     let robot = robot();
-    let (mut mode, _) = replay(&shipped("case2-s-curve"), &robot).expect("replays");
-    let ctx = ModeContext { robot: Some(&robot), interpolator: None };
+    let (mut mode, _) = replay(&shipped("case2-s-curve"), &ctx(&robot)).expect("replays");
+    let ctx = ctx(&robot);
     let n0 = mode.control_points().len();
     let start = mode.control_points().to_vec();
     let p = mode.control_points()[1].p;
@@ -151,14 +177,15 @@ fn modification_mode_delete_insert_undo_redo() {
 #[test]
 fn more_control_points_turn_the_indicatrix_more() {
     let robot = robot();
-    let (mode, _) = replay(&shipped("case2-s-curve"), &robot).expect("replays");
+    let (mode, _) = replay(&shipped("case2-s-curve"), &ctx(&robot)).expect("replays");
     let d = mode.directrix().expect("curve");
+    let natural = SplineInterpolator::new(InterpScheme::NaturalCubic);
     let plane = mode_plane(&robot);
     let turning = |n: usize, seed: u64| {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let a: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
         let beta: Vec<f64> = a.iter().map(|_| (8.0 + 5.0 * gaussian(&mut rng)).to_radians()).collect();
-        let profile = OrientationProfile::Beta { beta: AngleProfile::fit(&a, &beta, ScalarEnds::Natural).expect("fit"), plane, sigma: 1.0 };
+        let profile = OrientationProfile::Beta { beta: Arc::from(natural.fit_scalar(&a, &beta).expect("fit")), plane, sigma: 1.0 };
         indicatrix(&RuledSurface::build(d, &profile, 0.231).expect("surface")).total_turning
     };
     let mut wins = 0;
@@ -174,7 +201,7 @@ fn more_control_points_turn_the_indicatrix_more() {
 #[test]
 fn joint_path_derivatives_are_consistent_with_q() {
     let robot = robot();
-    let out = run_task(&shipped("case2-s-curve"), &robot).expect("plans");
+    let out = run_task(&shipped("case2-s-curve"), &ctx(&robot), &LogBarrierOptimizer).expect("plans");
     let jp = &out.joint_path;
     let n = 2 * jp.n_segments();
     let ds = 1.0 / n as f64;

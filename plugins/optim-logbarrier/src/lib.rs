@@ -52,8 +52,8 @@ pub use solve::{Prepared, Solution};
 
 use rpar_sdk::registry::OptimizerKind;
 use rpar_sdk::{
-    JointPath, Limits, Optimizer, OptimizerParams, PlanError, ProviderConfig, ProviderError, ProviderInfo, Registry,
-    RegistryError, RobotModel, RparPlugin, Trajectory,
+    JointPath, Limits, Optimizer, OptimizerContext, OptimizerParams, PlanError, ProviderConfig, ProviderError,
+    ProviderInfo, Registry, RegistryError, RobotModel, RparPlugin, Trajectory,
 };
 
 /// The log-barrier provider (eq. 4.24 / B.1). Stateless; κ comes from
@@ -64,6 +64,34 @@ pub struct LogBarrierOptimizer;
 impl Optimizer for LogBarrierOptimizer {
     fn optimize(&self, robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams) -> Result<Trajectory, PlanError> {
         solve::optimize(robot, path, limits, params)
+    }
+
+    /// A context that evaluates the path coefficients and the feasible start
+    /// ([`Prepared`]) on its first solve and reuses them for every later
+    /// solve with the same end velocities (b_start, b_end).
+    fn prepare<'a>(&'a self, robot: &'a dyn RobotModel, path: &'a JointPath, limits: &'a Limits) -> Result<Box<dyn OptimizerContext + 'a>, PlanError> {
+        Ok(Box::new(LogBarrierContext { robot, path, limits, prepared: None }))
+    }
+}
+
+/// [`LogBarrierOptimizer::prepare`]'s context: one path, many κ.
+struct LogBarrierContext<'a> {
+    robot: &'a dyn RobotModel,
+    path: &'a JointPath,
+    limits: &'a Limits,
+    /// The prepared problem and the (b_start, b_end) it was built for.
+    prepared: Option<((f64, f64), Prepared)>,
+}
+
+impl OptimizerContext for LogBarrierContext<'_> {
+    fn solve(&mut self, params: &OptimizerParams) -> Result<Trajectory, PlanError> {
+        coefficients::validate_params(params)?;
+        let ends = (params.b_start, params.b_end);
+        let prep = match &mut self.prepared {
+            Some((e, prep)) if *e == ends => prep,
+            slot => &mut slot.insert((ends, Prepared::new(self.robot, self.path, self.limits, ends.0, ends.1)?)).1,
+        };
+        solve::solve(prep, self.path, params).map(|(t, _)| t)
     }
 }
 

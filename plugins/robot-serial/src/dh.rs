@@ -232,6 +232,11 @@ pub struct DhRobotFile {
     /// controller (see [`AclParams`](crate::export::AclParams)).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub acl: Option<Box<crate::export::AclParams>>,
+    /// Controller gains suggested for simulating this robot
+    /// ([`RobotModel::default_gains`](rpar_sdk::RobotModel::default_gains)),
+    /// one entry per joint.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller: Option<rpar_sdk::ControllerGains>,
 }
 
 fn standard() -> String {

@@ -21,6 +21,7 @@
 pub mod chain;
 pub mod crba;
 pub mod dh;
+pub mod edit;
 pub mod error;
 pub mod export;
 pub mod ik;
@@ -37,7 +38,7 @@ pub mod wrist;
 
 pub use chain::MAX_DOF;
 pub use error::ModelError;
-pub use info::{DynamicsRow, DynamicsState, ReportError, RobotInfo, dynamics_report, load_robot, preset_ids, resolve_robot_spec};
+pub use info::{describe, load_robot, preset_ids, resolve_robot_spec};
 pub use model::{ModelSource, SerialRobot};
 pub use plugin::RobotSerialPlugin;
 pub use workspace::WorkspaceFan;

@@ -35,6 +35,8 @@ pub struct SerialRobot {
     friction: Vec<Friction>,
     arm: Option<FiveDofArm>,
     source: ModelSource,
+    /// The file the model was read from, if any.
+    file: Option<PathBuf>,
 }
 
 impl SerialRobot {
@@ -45,12 +47,17 @@ impl SerialRobot {
             ModelSource::Dh(f) => FiveDofArm::detect(&f.rows()),
             _ => None,
         };
+        let file = match &source {
+            ModelSource::Urdf(p) => Some(p.clone()),
+            _ => None,
+        };
         Ok(Self {
             fast: FastChain::new(&chain),
             friction: chain.elements.iter().map(|e| e.friction).collect(),
             chain,
             arm,
             source,
+            file,
         })
     }
 
@@ -68,7 +75,14 @@ impl SerialRobot {
     /// Loads a `robot.ron`.
     pub fn load_ron(path: &Path) -> Result<Self, ModelError> {
         let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { path: path.to_owned(), source })?;
-        Self::from_ron_str(&text, &path.display().to_string())
+        let mut robot = Self::from_ron_str(&text, &path.display().to_string())?;
+        robot.file = Some(path.to_owned());
+        Ok(robot)
+    }
+
+    /// The file the model was read from, if any.
+    pub fn file(&self) -> Option<&Path> {
+        self.file.as_deref()
     }
 
     /// Loads a URDF; meshes are resolved inside the URDF's folder (see [`crate::urdf`]).
@@ -119,13 +133,27 @@ impl SerialRobot {
         urdf::to_urdf(&self.chain)
     }
 
-    /// The §5.3.1 reduced-wrist mapping of `target` (`T_B_E`).
-    pub fn reduce_pose(&self, target: &Isometry3<f64>) -> Result<Isometry3<f64>, WristMapError> {
-        let arm = self.arm.ok_or(WristMapError::NotReducedWrist)?;
+    /// Whether the tool transform is a rotation about / translation along
+    /// the flange z-axis (an axis-symmetric tool, as §5.3.1 assumes).
+    fn tool_is_axial(&self) -> bool {
         let tool = self.chain.tool;
         let tz = tool.rotation * Vector3::z();
         let t = tool.translation.vector;
-        if (tz - Vector3::z()).norm() > 1e-12 || t.x.abs() > 1e-12 || t.y.abs() > 1e-12 {
+        (tz - Vector3::z()).norm() <= 1e-12 && t.x.abs() <= 1e-12 && t.y.abs() <= 1e-12
+    }
+
+    /// The arm plane Π₀ of a Scorbot-type arm (§5.3.1): `T_B_0` and the
+    /// signed lateral offset k·δ.
+    pub fn arm_plane(&self) -> Option<rpar_sdk::ArmPlane> {
+        let arm = self.arm.as_ref()?;
+        let k1 = -arm.rows()[0].alpha.sin();
+        Some(rpar_sdk::ArmPlane { base: self.chain.base, lateral_offset: arm.delta * k1 })
+    }
+
+    /// The §5.3.1 reduced-wrist mapping of `target` (`T_B_E`).
+    pub fn reduce_pose(&self, target: &Isometry3<f64>) -> Result<Isometry3<f64>, WristMapError> {
+        let arm = self.arm.ok_or(WristMapError::NotReducedWrist)?;
+        if !self.tool_is_axial() {
             return Err(WristMapError::ToolNotAxial);
         }
         let k1 = -arm.rows()[0].alpha.sin();
@@ -280,6 +308,73 @@ impl RobotModel for SerialRobot {
 
     fn workspace_fan(&self, z: f64) -> Option<rpar_sdk::robot::WorkspaceFan> {
         SerialRobot::workspace_fan(self, z)
+    }
+
+    /// The arm plane of a Scorbot-type 5-DOF arm with an axial tool; any
+    /// other chain reaches every orientation as far as this model knows.
+    fn tool_reach(&self) -> rpar_sdk::ToolReach {
+        match self.arm_plane() {
+            Some(plane) if self.tool_is_axial() => rpar_sdk::ToolReach::ArmPlane(plane),
+            _ => rpar_sdk::ToolReach::Full,
+        }
+    }
+
+    /// §5.3.1 for a reduced wrist ([`SerialRobot::reduce_pose`]); the
+    /// identity otherwise.
+    fn reachable_tool_pose(&self, target: &Isometry3<f64>) -> Result<Isometry3<f64>, IkError> {
+        match self.reduce_pose(target) {
+            Ok(p) => Ok(p),
+            Err(WristMapError::NotReducedWrist | WristMapError::ToolNotAxial) => Ok(*target),
+            Err(WristMapError::InsideOffset(r)) => {
+                Err(IkError::Unreachable { distance_m: self.arm_plane().map_or(0.0, |p| p.lateral_offset.abs() - r) })
+            }
+        }
+    }
+
+    fn describe(&self) -> rpar_sdk::RobotDescription {
+        crate::info::describe(self)
+    }
+
+    /// The D-H table of a `robot.ron` model; `None` for URDF and code models.
+    fn parameters(&self) -> Option<rpar_sdk::RobotParameters> {
+        match &self.source {
+            ModelSource::Dh(f) => Some(crate::edit::parameters(f, self.file.clone())),
+            _ => None,
+        }
+    }
+
+    fn with_parameters(&self, p: &rpar_sdk::RobotParameters) -> Result<Box<dyn RobotModel>, RobotError> {
+        let ModelSource::Dh(base) = &self.source else {
+            return Err(RobotError::Unsupported("editing a URDF or code model (edit a robot.ron)"));
+        };
+        let file = crate::edit::apply(base, p)?;
+        let robot = SerialRobot::from_dh(file).map_err(|e| RobotError::InvalidParameter { link: None, field: "model".into(), reason: e.to_string() })?;
+        Ok(Box::new(robot))
+    }
+
+    fn description_formats(&self) -> Vec<&'static str> {
+        match &self.source {
+            ModelSource::Dh(_) => vec!["ron", "urdf"],
+            _ => vec!["urdf"],
+        }
+    }
+
+    /// `.ron`: the D-H `robot.ron` (D-H models); `.urdf`: the chain as URDF.
+    fn save_description(&self, path: &Path) -> Result<(), RobotError> {
+        let io = |e: &dyn std::fmt::Display| RobotError::Io { path: path.display().to_string(), message: e.to_string() };
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("ron") => self.save_ron(path).map_err(|e| io(&e)),
+            Some("urdf") => std::fs::write(path, self.to_urdf()).map_err(|e| io(&e)),
+            _ => Err(io(&"the file name must end in .ron (robot.ron) or .urdf")),
+        }
+    }
+
+    /// The `controller` gains of a D-H `robot.ron`, when they fit the chain.
+    fn default_gains(&self) -> Option<rpar_sdk::ControllerGains> {
+        match &self.source {
+            ModelSource::Dh(f) => f.controller.clone().filter(|g| g.fits(self.chain.dof())),
+            _ => None,
+        }
     }
 
     fn exporters(&self) -> Vec<Box<dyn rpar_sdk::Exporter>> {

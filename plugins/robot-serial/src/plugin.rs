@@ -54,7 +54,8 @@ impl RparPlugin for RobotSerialPlugin {
                 env!("CARGO_PKG_NAME"),
                 env!("CARGO_PKG_VERSION"),
                 "any serial chain from a robot.ron (D-H) or URDF; option `path` names the file, a robot folder or a preset id",
-            )?,
+            )?
+            .with_options(&["path"]),
             move |cfg: &ProviderConfig| -> Result<Box<dyn RobotModel>, ProviderError> {
                 let path = cfg.get("path").ok_or_else(|| provider_error(GENERIC, "option `path` (robot.ron, .urdf or robot folder) is required"))?;
                 let r: SerialRobot = load_robot(path, &root).map_err(|e| provider_error(GENERIC, e))?;

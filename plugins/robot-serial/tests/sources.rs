@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use common::{random_q, random_vec, rng, scorbot, scorbot_with_everything};
 use rand::RngExt;
 use rpar_robot_serial::urdf::{parse_urdf, resolve_mesh_path};
-use rpar_robot_serial::{ModelError, ModelSource, RobotSerialPlugin, SerialRobot, dynamics_report, load_robot, plugin::repo_assets_root};
+use rpar_robot_serial::{ModelError, ModelSource, RobotSerialPlugin, SerialRobot, load_robot, plugin::repo_assets_root};
 use rpar_sdk::registry::RobotKind;
 use rpar_sdk::{DynamicsTerms, ProviderConfig, ProviderKind, Registry, RobotModel};
 
@@ -294,23 +294,11 @@ fn plugin_registers_both_providers() {
 }
 
 #[test]
-fn dynamics_report_and_info_for_the_cli() {
+fn the_description_for_the_cli() {
     let r = scorbot();
-    let out = dynamics_report(&r, r#"[{"q":[0,0,0,0,0],"qd":[0.1,0,0,0,0],"qdd":[1,0,0,0,0]},{"q":[0.1,-0.5,0.7,0.2,0],"qd":[0,0,0,0,0],"qdd":[0,0,0,0,0]}]"#).expect("report");
-    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
-    let rows = v.as_array().expect("array");
-    assert_eq!(rows.len(), 2);
-    for (row, qdd) in rows.iter().zip([[1.0, 0.0, 0.0, 0.0, 0.0], [0.0; 5]]) {
-        assert_eq!(row["M"].as_array().expect("M").len(), 5);
-        for (a, b) in row["qdd_fd"].as_array().expect("qdd_fd").iter().zip(qdd) {
-            assert!((a.as_f64().expect("number") - b).abs() < 1e-9);
-        }
-    }
-    let e = dynamics_report(&r, "[{\"q\":[0]}").expect_err("bad json");
-    assert!(e.to_string().contains("line 1"), "{e}");
-    let e = dynamics_report(&r, r#"[{"q":[0],"qd":[0],"qdd":[0]}]"#).expect_err("bad dof");
-    assert!(e.to_string().starts_with("state 0"), "{e}");
-    let info = rpar_robot_serial::RobotInfo::of(&r, None);
+    let info = r.describe();
+    assert_eq!(info.source, "dh");
+    assert!(info.file.as_ref().is_some_and(|f| f.ends_with("robot.ron")), "{:?}", info.file);
     assert!(info.analytic_ik);
     assert_eq!(info.joints[1].range, [-130f64.to_radians(), 35f64.to_radians()]);
     let json = serde_json::to_string(&info).expect("serialise");

@@ -1,0 +1,70 @@
+//! DESIGN.md §2, "the one rule of the house": a plugin crate depends on
+//! `rpar-sdk` (a mode also on the mode toolkit) and on no other plugin
+//! crate; hosts get every provider from a registry, and only the one list
+//! of built-ins (`rpar-builtins`) links the plugin crates.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Command;
+
+use serde_json::Value;
+
+/// Workspace packages: name → (manifest path, normal and build dependencies
+/// on other workspace packages).
+fn workspace_graph() -> BTreeMap<String, (String, Vec<String>)> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let out = Command::new(cargo)
+        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
+        .current_dir(&root)
+        .output()
+        .expect("run cargo metadata");
+    assert!(out.status.success(), "cargo metadata failed: {}", String::from_utf8_lossy(&out.stderr));
+    let meta: Value = serde_json::from_slice(&out.stdout).expect("cargo metadata JSON");
+    let packages = meta["packages"].as_array().expect("packages");
+    let names: Vec<String> = packages.iter().map(|p| p["name"].as_str().expect("name").to_owned()).collect();
+    packages
+        .iter()
+        .map(|p| {
+            let deps = p["dependencies"]
+                .as_array()
+                .expect("dependencies")
+                .iter()
+                // `kind` is null for normal dependencies, "build" for build
+                // dependencies; dev-dependencies ("dev") may use anything.
+                .filter(|d| d["kind"].as_str() != Some("dev"))
+                .filter_map(|d| d["name"].as_str())
+                .filter(|n| names.iter().any(|w| w == n))
+                .map(str::to_owned)
+                .collect();
+            (p["name"].as_str().expect("name").to_owned(), (p["manifest_path"].as_str().expect("manifest").to_owned(), deps))
+        })
+        .collect()
+}
+
+fn is_plugin(manifest: &str) -> bool {
+    let p = Path::new(manifest);
+    p.parent().and_then(Path::parent).and_then(Path::file_name).is_some_and(|d| d == "plugins")
+}
+
+#[test]
+fn no_plugin_depends_on_another_plugin_and_only_the_builtins_list_links_plugins() {
+    let graph = workspace_graph();
+    let plugins: Vec<&String> = graph.iter().filter(|(_, (m, _))| is_plugin(m)).map(|(n, _)| n).collect();
+    assert!(plugins.len() >= 7, "expected the shipped plugin crates under plugins/, found {plugins:?}");
+    let mut broken = Vec::new();
+    for (name, (manifest, deps)) in &graph {
+        for dep in deps {
+            let dep_is_plugin = plugins.contains(&dep);
+            if is_plugin(manifest) {
+                let allowed = dep == "rpar-sdk" || dep == "rpar-mode-kit";
+                if !allowed {
+                    broken.push(format!("plugin {name} depends on {dep} (a plugin may depend on rpar-sdk and, for a mode, rpar-mode-kit only)"));
+                }
+            } else if dep_is_plugin && name != "rpar-builtins" {
+                broken.push(format!("host {name} depends on plugin {dep} (hosts get providers from a Registry; only rpar-builtins lists plugin crates)"));
+            }
+        }
+    }
+    assert!(broken.is_empty(), "dependency edges against DESIGN.md §2:\n{}", broken.join("\n"));
+}
