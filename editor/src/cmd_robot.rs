@@ -6,7 +6,7 @@ use clap::{Args, Subcommand};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use rpar_pipeline::robot_report::dynamics_report;
 use rpar_sdk::frame::RawPose;
-use rpar_sdk::{Frame, Pose, ProviderKind, Registry, RobotModel};
+use rpar_sdk::{Frame, Pose, ProviderKind, Registry};
 use serde::Serialize;
 
 /// `rpar robot …`.

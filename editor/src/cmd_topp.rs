@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use rpar_pipeline::topp::{ToppRequest, topp_reports};
-use rpar_sdk::{JointPath, OptimizerParams, ProviderKind, Registry, RobotModel};
+use rpar_sdk::{JointPath, OptimizerParams, ProviderKind, Registry};
 
 /// Options of `rpar topp`.
 #[derive(Args, Debug, Clone)]

@@ -98,7 +98,7 @@ fn field(ui: &mut egui::Ui, value: &mut ParamValue, editing: bool) {
     }
 }
 
-fn parameter_grid(ui: &mut egui::Ui, salt: impl std::hash::Hash, fields: &mut [rpar_sdk::mode::Parameter], editing: bool) {
+fn parameter_grid(ui: &mut egui::Ui, salt: impl std::hash::Hash + std::fmt::Debug, fields: &mut [rpar_sdk::mode::Parameter], editing: bool) {
     egui::Grid::new(salt).striped(true).show(ui, |ui| {
         for p in fields.iter_mut() {
             ui.label(&p.label);
