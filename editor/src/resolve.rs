@@ -40,6 +40,10 @@ pub fn robot(registry: &Registry, spec: &str, config: ProviderConfig) -> Result<
     if let Some(id) = registered_id::<RobotKind>(registry, spec) {
         return registry.create::<RobotKind>(id.as_str(), &config).map_err(|e| e.to_string());
     }
+    // `robot/…` is an id, not a file name: say that it is not registered.
+    if ProviderId::parse(spec).is_ok_and(|id| id.kind() == ProviderKind::Robot) {
+        return registry.create::<RobotKind>(spec, &config).map_err(|e| e.to_string());
+    }
     let loader = registry.providers(ProviderKind::Robot).find(|i| i.reads_option("path")).map(|i| i.id.to_string());
     match loader {
         Some(id) => registry.create::<RobotKind>(&id, &config.with("path", spec)).map_err(|e| e.to_string()),

@@ -308,3 +308,55 @@ fn a_saved_robot_model_is_applied_to_the_session() {
     assert_eq!(es.session.as_ref().unwrap().task.robot_options.get("path").map(String::as_str), Some(model.display().to_string().as_str()));
     assert_eq!(h.request_points(), before);
 }
+
+/// Providers written outside `plugins/` (the workspace tests' toy plugin)
+/// drive the editor session by id exactly like the built-ins: the probe
+/// places waypoints, the background re-plan runs on the toy robot,
+/// interpolator and optimiser.
+#[test]
+fn a_session_on_third_party_providers() {
+    let dir = std::env::temp_dir().join(format!("rpar-editor-session-{}-toy", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let task = dir.join("task.ron");
+    std::fs::write(
+        &task,
+        r#"Task(
+    name: "toy",
+    robot: "robot/toy-planar",
+    mode: "mode/toy-waypoints",
+    interpolator: Some("interp/toy-polyline"),
+    optimizer: Some("optimizer/toy-constant"),
+    mode_section: ToyWaypoints(points_mm: [(450.0, 0.0, 0.0)]),
+    plan: (segments: 40, ladder: false),
+    simulation: (skip: true),
+)"#,
+    )
+    .unwrap();
+    let (app, probe) = crate::headless::headless_session_app_with(&task, &dir.join("autosave"), &[&rpar_workspace_tests::toy::ToyPlugin]).unwrap();
+    let mut h = Harness { app, probe, dir };
+    assert!(h.app.world().resource::<EditorSession>().load_failure.is_none(), "{:?}", h.app.world().resource::<EditorSession>().load_failure);
+    let providers = h.app.world().resource::<crate::Providers>();
+    for (kind, id) in [
+        (rpar_sdk::ProviderKind::Robot, "robot/toy-planar"),
+        (rpar_sdk::ProviderKind::Mode, "mode/toy-waypoints"),
+        (rpar_sdk::ProviderKind::Interpolator, "interp/toy-polyline"),
+        (rpar_sdk::ProviderKind::Optimizer, "optimizer/toy-constant"),
+    ] {
+        assert_eq!(providers.id(kind).map(|i| i.as_str()), Some(id));
+    }
+    for p in [mm(300.0, 250.0, 0.0), mm(0.0, 420.0, 0.0)] {
+        h.move_to(p);
+        h.press(KeyCode::Space);
+        assert!(h.last_error().is_none(), "{:?}", h.last_error());
+    }
+    assert_eq!(h.request_points().len(), 3);
+    assert_eq!(h.item_len("waypoints"), Some(3), "the toy mode's overlay is drawn");
+    h.settle_plan();
+    let state = h.app.world().resource::<PlanState>();
+    let outcome = crate::plan_view::current_outcome(state).unwrap_or_else(|| panic!("{:?}", state.current));
+    let traj = outcome.trajectory().expect("planned by the toy optimiser");
+    assert!(traj.duration > 0.0 && traj.lower_bound.is_none());
+    assert!(traj.qd.iter_rows().flatten().all(|v| v.abs() <= 1.5 + 1e-9), "within the toy arm's 1.5 rad/s");
+    let _ = std::fs::remove_dir_all(&h.dir);
+}

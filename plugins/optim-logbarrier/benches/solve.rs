@@ -6,7 +6,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use rpar_optim_logbarrier::solve::{optimize, solve};
 use rpar_optim_logbarrier::start::feasible_start;
-use rpar_optim_logbarrier::{Prepared, joint_path_from_fns, reachability::ReachabilityOptimizer};
+use rpar_optim_logbarrier::{LogBarrierOptimizer, Prepared, joint_path_from_fns, reachability::ReachabilityOptimizer};
 use rpar_robot_serial::{load_robot, plugin::repo_assets_root};
 use rpar_sdk::{JointLimit, JointPath, Limits, Optimizer, OptimizerParams, RobotModel};
 
@@ -50,6 +50,23 @@ fn bench(c: &mut Criterion) {
         let mut g = c.benchmark_group(format!("parts/{name}"));
         g.bench_function("start/200", |b| b.iter(|| feasible_start(&prep.problem).unwrap()));
         g.bench_function("newton/200", |b| b.iter(|| solve(&prep, &p, &params).unwrap()));
+        g.finish();
+    }
+    // The κ_τ ladder (5 values, κ_v = 2.51) at N = 200: one `optimize` per κ
+    // against one prepared context solved five times (Optimizer::prepare).
+    for (name, vel) in [("torque-bound", Some(5.0)), ("velocity-bound", None)] {
+        let lim = limits(&robot, vel);
+        let p = path(200);
+        let ladder = rpar_sdk::optimizer::KAPPA_TAU_LADDER;
+        let at = |kappa_tau: f64| OptimizerParams { kappa_tau, kappa_v: 2.51, ..OptimizerParams::default() };
+        let mut g = c.benchmark_group(format!("ladder/{name}"));
+        g.bench_function("optimize-per-kappa/200", |b| b.iter(|| ladder.iter().map(|&k| LogBarrierOptimizer.optimize(&robot, &p, &lim, &at(k)).unwrap().duration).sum::<f64>()));
+        g.bench_function("prepared-context/200", |b| {
+            b.iter(|| {
+                let mut ctx = LogBarrierOptimizer.prepare(&robot, &p, &lim).unwrap();
+                ladder.iter().map(|&k| ctx.solve(&at(k)).unwrap().duration).sum::<f64>()
+            })
+        });
         g.finish();
     }
     let mut g = c.benchmark_group("coefficients");

@@ -12,9 +12,9 @@
 //! * `optimizer/reachability` ([`ReachabilityOptimizer`]): exact TOPP-RA on
 //!   the grid-point formulation ([`reachability`]; do not compare it with
 //!   the midpoint formulation);
-//! * [`output`] (Table B-2), [`resample`] (uniform time step), [`pathgen`]
-//!   (a [`JointPath`](rpar_sdk::JointPath) from closures) and [`cli`] (the
-//!   JSON of `rpar topp`).
+//! * [`output`] (Table B-2), [`resample`] (uniform time step) and [`pathgen`]
+//!   (a [`JointPath`](rpar_sdk::JointPath) from closures). `rpar topp`'s
+//!   report is the host's (`rpar_pipeline::topp`), for any optimiser.
 //!
 //! ```
 //! use rpar_optim_logbarrier::OptimLogBarrierPlugin;
@@ -29,7 +29,6 @@
 
 pub mod barrier;
 pub mod chain;
-pub mod cli;
 pub mod coefficients;
 pub mod gap;
 pub mod ladder;
@@ -43,7 +42,6 @@ pub mod solve;
 pub mod start;
 pub mod tridiagonal;
 
-pub use cli::{Method, ToppReport, ToppRequest, topp_json, topp_reports};
 pub use ladder::{LadderEntry, smallest_kappa_for_duration, solve_ladder};
 pub use pathgen::joint_path_from_fns;
 pub use reachability::ReachabilityOptimizer;

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{PlanarArm, exact_duration, grid_rows};
-use rpar_optim_logbarrier::{Method, OptimLogBarrierPlugin, ToppRequest, joint_path_from_fns, resample, topp_json};
+use rpar_optim_logbarrier::{OptimLogBarrierPlugin, joint_path_from_fns, resample};
 use rpar_sdk::error::Constraint;
 use rpar_sdk::prelude::*;
 use rpar_sdk::registry::OptimizerKind;
@@ -149,22 +149,8 @@ fn registry_lists_both_providers_with_the_crate_as_origin() {
 }
 
 #[test]
-fn json_report_has_the_cli_fields() {
-    let robot = PlanarArm::new([25.0, 12.0], [5.0, 5.0]);
+fn the_joint_path_file_round_trips_through_the_sdk() {
     let path = swing(20, [-0.3, 0.2], [1.5, -0.8]);
-    let req = ToppRequest { dt: Some(0.01), ..ToppRequest::default() };
-    let v = topp_json(&robot, &path, robot.limits(), &req).unwrap();
-    for key in ["duration", "lower_bound", "energy", "iterations", "solve_us", "b", "tau", "qd", "qd_mid", "resampled"] {
-        assert!(v.get(key).is_some(), "missing {key}");
-    }
-    assert_eq!(v["b"].as_array().unwrap().len(), 21);
-    assert_eq!(v["tau"].as_array().unwrap().len(), 20);
-    assert!(v["lower_bound"].as_f64().unwrap() < v["duration"].as_f64().unwrap());
-    let ladder = topp_json(&robot, &path, robot.limits(), &ToppRequest { ladder: true, ..ToppRequest::default() }).unwrap();
-    assert_eq!(ladder.as_array().unwrap().len(), 20);
-    let reach = topp_json(&robot, &path, robot.limits(), &ToppRequest { method: Method::Reachability, ..ToppRequest::default() }).unwrap();
-    assert!(reach["lower_bound"].is_null());
-    // The joint path file round-trips through the SDK's serde.
     let text = serde_json::to_string(&path).unwrap();
     let back: JointPath = serde_json::from_str(&text).unwrap();
     assert_eq!(back, path);

@@ -1,0 +1,41 @@
+//! `rpar topp`'s report (`rpar_pipeline::topp`) for any optimiser.
+#![allow(missing_docs, clippy::unwrap_used)]
+
+mod common;
+
+use common::{limits_with_velocity, scorbot, torque_bound_path};
+use rpar_optim_logbarrier::{LogBarrierOptimizer, ReachabilityOptimizer};
+use rpar_pipeline::topp::{ToppRequest, topp_reports};
+use rpar_sdk::{Optimizer, OptimizerParams};
+
+#[test]
+fn reports_have_the_cli_fields_and_match_the_one_shot_solves() {
+    let robot = scorbot();
+    let path = torque_bound_path(40);
+    let limits = limits_with_velocity(&robot, 5.0);
+    let params = OptimizerParams { kappa_tau: 0.04, kappa_v: 0.158, ..OptimizerParams::default() };
+    let req = ToppRequest { ladder: false, params, dt: Some(0.01) };
+    let r = topp_reports(&robot, &LogBarrierOptimizer, "optimizer/log-barrier", &path, &limits, &req).unwrap();
+    assert_eq!(r.len(), 1);
+    let v = serde_json::to_value(&r[0]).unwrap();
+    for key in ["optimizer", "kappa_tau", "kappa_v", "duration", "lower_bound", "energy", "iterations", "solve_us", "b", "tau", "qd", "qd_mid", "resampled"] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["b"].as_array().unwrap().len(), 41);
+    assert_eq!(v["tau"].as_array().unwrap().len(), 40);
+    let direct = LogBarrierOptimizer.optimize(&robot, &path, &limits, &params).unwrap();
+    assert_eq!(r[0].duration, direct.duration);
+    assert!(r[0].lower_bound.unwrap() <= r[0].duration);
+    let resampled = r[0].resampled.as_ref().unwrap();
+    assert!((resampled.t.last().unwrap() - direct.duration).abs() <= 0.01 + 1e-12, "the samples cover the duration");
+    assert_eq!(resampled.tau.len(), resampled.t.len());
+
+    let ladder = topp_reports(&robot, &LogBarrierOptimizer, "optimizer/log-barrier", &path, &limits, &ToppRequest { ladder: true, ..req }).unwrap();
+    assert_eq!(ladder.len(), 20);
+    for e in &ladder {
+        let one = LogBarrierOptimizer.optimize(&robot, &path, &limits, &OptimizerParams { kappa_tau: e.kappa_tau, kappa_v: e.kappa_v, ..params }).unwrap();
+        assert_eq!(e.duration, one.duration, "κ = ({}, {})", e.kappa_tau, e.kappa_v);
+    }
+    let reach = topp_reports(&robot, &ReachabilityOptimizer, "optimizer/reachability", &path, &limits, &req).unwrap();
+    assert!(reach[0].lower_bound.is_none() && reach[0].optimizer == "optimizer/reachability");
+}
