@@ -123,6 +123,19 @@ pub enum IssueReason {
     },
 }
 
+/// The one wording of a reason, for every host and mode.
+impl std::fmt::Display for IssueReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            IssueReason::OutsideVolume => f.write_str("the swept model leaves the collision-free volume"),
+            IssueReason::SelfCollision { link_a, link_b } => write!(f, "self-collision of links {link_a}–{link_b}"),
+            IssueReason::Obstacle { index } => write!(f, "collision with obstacle {index}"),
+            IssueReason::Unreachable => f.write_str("unreachable (no IK solution on a continuous branch)"),
+            IssueReason::JointLimit { joint } => write!(f, "joint {joint} range exceeded"),
+        }
+    }
+}
+
 /// A failed check over a parameter range of the path.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PathIssue {

@@ -9,9 +9,7 @@ use std::process::Command;
 
 use serde_json::Value;
 
-/// Workspace packages: name → (manifest path, normal and build dependencies
-/// on other workspace packages).
-fn workspace_graph() -> BTreeMap<String, (String, Vec<String>)> {
+fn metadata() -> Value {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let out = Command::new(cargo)
@@ -20,24 +18,38 @@ fn workspace_graph() -> BTreeMap<String, (String, Vec<String>)> {
         .output()
         .expect("run cargo metadata");
     assert!(out.status.success(), "cargo metadata failed: {}", String::from_utf8_lossy(&out.stderr));
-    let meta: Value = serde_json::from_slice(&out.stdout).expect("cargo metadata JSON");
+    serde_json::from_slice(&out.stdout).expect("cargo metadata JSON")
+}
+
+/// The normal and build dependencies of every workspace package (names).
+fn dependencies(meta: &Value) -> BTreeMap<String, Vec<String>> {
+    meta["packages"]
+        .as_array()
+        .expect("packages")
+        .iter()
+        .map(|p| {
+            let deps = p["dependencies"].as_array().expect("dependencies").iter();
+            // `kind` is null for normal dependencies, "build" for build
+            // dependencies; dev-dependencies ("dev") may use anything.
+            let names = deps.filter(|d| d["kind"].as_str() != Some("dev")).filter_map(|d| d["name"].as_str()).map(str::to_owned).collect();
+            (p["name"].as_str().expect("name").to_owned(), names)
+        })
+        .collect()
+}
+
+/// Workspace packages: name → (manifest path, normal and build dependencies
+/// on other workspace packages).
+fn workspace_graph() -> BTreeMap<String, (String, Vec<String>)> {
+    let meta = metadata();
+    let deps = dependencies(&meta);
     let packages = meta["packages"].as_array().expect("packages");
-    let names: Vec<String> = packages.iter().map(|p| p["name"].as_str().expect("name").to_owned()).collect();
+    let names: Vec<&str> = packages.iter().filter_map(|p| p["name"].as_str()).collect();
     packages
         .iter()
         .map(|p| {
-            let deps = p["dependencies"]
-                .as_array()
-                .expect("dependencies")
-                .iter()
-                // `kind` is null for normal dependencies, "build" for build
-                // dependencies; dev-dependencies ("dev") may use anything.
-                .filter(|d| d["kind"].as_str() != Some("dev"))
-                .filter_map(|d| d["name"].as_str())
-                .filter(|n| names.iter().any(|w| w == n))
-                .map(str::to_owned)
-                .collect();
-            (p["name"].as_str().expect("name").to_owned(), (p["manifest_path"].as_str().expect("manifest").to_owned(), deps))
+            let name = p["name"].as_str().expect("name");
+            let internal = deps[name].iter().filter(|d| names.contains(&d.as_str())).cloned().collect();
+            (name.to_owned(), (p["manifest_path"].as_str().expect("manifest").to_owned(), internal))
         })
         .collect()
 }
@@ -67,4 +79,17 @@ fn no_plugin_depends_on_another_plugin_and_only_the_builtins_list_links_plugins(
         }
     }
     assert!(broken.is_empty(), "dependency edges against DESIGN.md §2:\n{}", broken.join("\n"));
+}
+
+#[test]
+fn the_mode_toolkit_depends_on_the_sdk_and_parry_only() {
+    let deps = dependencies(&metadata());
+    let kit = deps.get("rpar-mode-kit").expect("the mode toolkit is a workspace crate");
+    // Besides the SDK and parry: the math and error crates the SDK itself uses.
+    let allowed = ["rpar-sdk", "parry3d-f64", "nalgebra", "serde", "thiserror"];
+    let other: Vec<&String> = kit.iter().filter(|d| !allowed.contains(&d.as_str())).collect();
+    assert!(other.is_empty(), "rpar-mode-kit depends on {other:?}");
+    for mode in ["rpar-mode-pick-place", "rpar-mode-path-follow"] {
+        assert!(deps[mode].iter().any(|d| d == "rpar-mode-kit"), "{mode} uses the toolkit");
+    }
 }

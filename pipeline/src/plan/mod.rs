@@ -636,15 +636,9 @@ impl Planner {
     }
 }
 
-/// One line about an issue reason.
+/// One line about an issue reason ([`IssueReason`]'s `Display`).
 pub fn reason_text(r: &IssueReason) -> String {
-    match r {
-        IssueReason::OutsideVolume => "swept model leaves the collision-free volume".into(),
-        IssueReason::SelfCollision { link_a, link_b } => format!("self-collision of links {link_a}–{link_b}"),
-        IssueReason::Obstacle { index } => format!("collision with obstacle {index}"),
-        IssueReason::Unreachable => "unreachable / no continuous IK branch".into(),
-        IssueReason::JointLimit { joint } => format!("joint {joint} range exceeded"),
-    }
+    r.to_string()
 }
 
 fn write(out_dir: &Path, name: &str, bytes: &[u8], files: &mut Vec<String>) -> Result<(), PlanFailure> {

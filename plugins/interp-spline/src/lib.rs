@@ -15,8 +15,10 @@
 //! * [`editor`]: control points edited one at a time with an O(n) refit.
 //! * [`curve_model`]: a robust least-squares B-spline ([`bspline`]) of a
 //!   noisy traced demonstration, with GCV-chosen knot count (§5.3.2).
-//! * [`orientation`]: β(a) spline and ruled surface (eq. 5.6–5.7), and a
-//!   spherical cubic for unit quaternions.
+//! * [`orientation`]: the spherical cubic and piecewise slerp of unit
+//!   quaternions; with [`ScalarSpline`](cubic::ScalarSpline) the providers'
+//!   rotation and scalar profiles (`Interpolator::fit_rotations`,
+//!   `fit_scalar`), and [`CurveModel`] their smoothing fit.
 //! * [`InterpSplinePlugin`] registers the providers `interp/clamped-cubic`,
 //!   `interp/natural-cubic` and `interp/linear` ([`provider`]).
 //!

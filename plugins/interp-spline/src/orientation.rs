@@ -1,119 +1,17 @@
-//! End-effector orientation interpolation along a curve (§5.3.4.2).
-//!
-//! * For a 5-DOF wrist (Scorbot ER-VII) the EE axis lies in the plane Π₀
-//!   through the point and perpendicular to the base X–Y plane (§5.3.1,
-//!   Fig. 5.3); its direction is the angle β to the base z-axis:
-//!   `W(β) = cos β · ẑ + sin β · r̂`, with `r̂` the horizontal unit vector of
-//!   Π₀ pointing away from the base axis. β is spline-interpolated in the
-//!   *normalised arc length* `a` of the curve, the same parameter as the
-//!   curve's even re-parameterisation (eq. 5.4), giving the rulings
-//!   `W_j(t_j, a_j, β_j)` (eq. 5.6) and the ruled surface
-//!   `G_rs = { P_j + ν · W_j }` (eq. 5.7): [`AngleProfile`], [`ruled_surface`].
-//! * For a 6-DOF wrist, full rotations are interpolated by
-//!   [`SphericalCubic`]: a C¹ cubic Bézier curve on the unit quaternions
-//!   (Shoemake's construction, evaluated by de Casteljau's algorithm with
-//!   slerp), with Bessel tangents for unevenly spaced keys. Keys are
-//!   sign-aligned first (q and −q are the same rotation), so every segment
-//!   takes the shorter arc.
+//! Rotation interpolation along a path (§5.3.4.2 for a full wrist): the
+//! [`SphericalCubic`], a C¹ cubic Bézier curve on the unit quaternions
+//! (Shoemake's construction, evaluated by de Casteljau's algorithm with
+//! slerp), with Bessel tangents for unevenly spaced keys, and the
+//! [`PiecewiseSlerp`] of the linear scheme. Keys are sign-aligned first (q
+//! and −q are the same rotation), so every segment takes the shorter arc.
+//! The 5-DOF β(a) profile and the ruled surface (eq. 5.6–5.7) are path
+//! following's, on any interpolator's scalar profile
+//! ([`Interpolator::fit_scalar`](rpar_sdk::Interpolator::fit_scalar)).
 
-use nalgebra::{Point3, Quaternion, UnitQuaternion, Vector3};
-use rpar_sdk::{GeometricPath, InterpError};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use rpar_sdk::InterpError;
 
-use crate::cubic::{ScalarEnds, ScalarSpline};
-use crate::spline_path::SplinePath;
 use crate::stamps;
-
-/// The angle β (rad) to the base z-axis as a spline in the normalised arc
-/// length `a ∈ [0, 1]` of a curve (eq. 5.6).
-#[derive(Clone, Debug, PartialEq)]
-pub struct AngleProfile {
-    spline: ScalarSpline,
-}
-
-impl AngleProfile {
-    /// Fits β through keys at normalised arc lengths `a` (strictly increasing).
-    pub fn fit(a: &[f64], beta: &[f64], ends: ScalarEnds) -> Result<Self, InterpError> {
-        Ok(Self {
-            spline: ScalarSpline::fit(a, beta, ends)?,
-        })
-    }
-
-    /// Fits β through keys given at *curve parameters* `s` of `path`
-    /// (e.g. the control points picked on the curve model), converting them to
-    /// normalised arc length first.
-    pub fn fit_on_path(path: &SplinePath, s: &[f64], beta: &[f64], ends: ScalarEnds) -> Result<Self, InterpError> {
-        let total = path.arc_length();
-        if !(total > 0.0) {
-            return Err(InterpError::CoincidentPoints { index: 0 });
-        }
-        if let Some(index) = s.iter().position(|v| !v.is_finite()) {
-            return Err(InterpError::NotFinite { index });
-        }
-        let a: Vec<f64> = s.iter().map(|&si| path.length_at(si) / total).collect();
-        Self::fit(&a, beta, ends)
-    }
-
-    /// β(a).
-    pub fn beta(&self, a: f64) -> f64 {
-        self.spline.value(a)
-    }
-
-    /// dβ/da.
-    pub fn d_beta(&self, a: f64) -> f64 {
-        self.spline.d1(a)
-    }
-}
-
-/// The horizontal unit vector `r̂` of the plane Π₀ through `p` and the base
-/// z-axis (arms without shoulder offset); `None` on the axis itself.
-pub fn radial_direction(p: &Point3<f64>) -> Option<Vector3<f64>> {
-    let h = Vector3::new(p.x, p.y, 0.0);
-    let n = h.norm();
-    (n > 1e-12 && n.is_finite()).then(|| h / n)
-}
-
-/// The ruling direction `W(β) = cos β · ẑ + sin β · r̂` (eq. 5.6), a unit
-/// vector in the plane spanned by the base z-axis and `radial`.
-pub fn ruling_direction(radial: &Vector3<f64>, beta: f64) -> Vector3<f64> {
-    Vector3::z() * beta.cos() + radial * beta.sin()
-}
-
-/// One sample of the ruled surface of eq. 5.7.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RuledSample {
-    /// `t_j = j`.
-    pub index: usize,
-    /// Normalised arc length `a_j = j / N_s`.
-    pub a: f64,
-    /// Curve parameter of the sample.
-    pub s: f64,
-    /// Directrix point `P_j` (m).
-    pub p: Point3<f64>,
-    /// Ruling direction `W_j` (unit).
-    pub w: Vector3<f64>,
-    /// `P_j + ν W_j`: the other end of the ruling (m).
-    pub tip: Point3<f64>,
-}
-
-/// The ruled surface `P_j + ν W_j(β_j)`, j = 0..N_s, at `N_s + 1` points
-/// evenly spaced in arc length (eq. 5.4, 5.6, 5.7); `ν` (m) is the ruling length.
-/// Fails if a directrix point lies on the base z-axis (Π₀ is undefined there).
-pub fn ruled_surface(path: &SplinePath, beta: &AngleProfile, n_s: usize, nu: f64) -> Result<Vec<RuledSample>, InterpError> {
-    let n_s = n_s.max(1);
-    path.arc_length_samples(n_s)
-        .into_iter()
-        .enumerate()
-        .map(|(j, s)| {
-            let a = j as f64 / n_s as f64;
-            let p = path.position(s);
-            let r = radial_direction(&p).ok_or(InterpError::Unsupported(
-                "a curve point on the base z-axis (the admissible plane is undefined)",
-            ))?;
-            let w = ruling_direction(&r, beta.beta(a));
-            Ok(RuledSample { index: j, a, s, p, w, tip: p + w * nu })
-        })
-        .collect()
-}
 
 /// End conditions of a [`SphericalCubic`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

@@ -1,9 +1,7 @@
 //! Orientation interpolation (§5.3.4.2, eq. 5.6–5.7).
 
-use nalgebra::{Point3, UnitQuaternion, Vector3};
-use rpar_interp_spline::cubic::{self, CubicEnds, ScalarEnds};
-use rpar_interp_spline::orientation::{ruled_surface, AngleProfile, RotationEnds, SphericalCubic};
-use rpar_sdk::{GeometricPath, KnotStamps};
+use nalgebra::{UnitQuaternion, Vector3};
+use rpar_interp_spline::orientation::{RotationEnds, SphericalCubic};
 
 fn keys() -> (Vec<f64>, Vec<UnitQuaternion<f64>>) {
     let params = vec![0.0, 0.15, 0.5, 0.6, 1.0];
@@ -85,40 +83,6 @@ fn shortest_arc_handles_q_and_minus_q() {
 }
 
 #[test]
-fn beta_profile_and_ruled_surface() {
-    // A directrix away from the base z-axis.
-    let pts = [
-        Point3::new(0.4, -0.1, 0.1),
-        Point3::new(0.45, 0.0, 0.12),
-        Point3::new(0.42, 0.12, 0.1),
-        Point3::new(0.35, 0.2, 0.08),
-    ];
-    let path = cubic::fit(&pts, KnotStamps::ChordLength, CubicEnds::Natural).expect("fit");
-    let knots = path.knots().to_vec();
-    let betas = [2.6, 2.9, 2.7, 3.0];
-    let profile = AngleProfile::fit_on_path(&path, &knots, &betas, ScalarEnds::Natural).expect("fit");
-    let total = path.arc_length();
-    for (s, b) in knots.iter().zip(&betas) {
-        assert!((profile.beta(path.length_at(*s) / total) - b).abs() < 1e-12);
-    }
-    let nu = 0.05;
-    let surf = ruled_surface(&path, &profile, 40, nu).expect("off-axis");
-    assert_eq!(surf.len(), 41);
-    for r in &surf {
-        assert!((r.w.norm() - 1.0).abs() < 1e-12);
-        assert!((r.tip - (r.p + r.w * nu)).norm() < 1e-15);
-        // W lies in the vertical plane through the base z-axis and P (Fig. 5.3)…
-        let normal = Vector3::z().cross(&Vector3::new(r.p.x, r.p.y, 0.0)).normalize();
-        assert!(r.w.dot(&normal).abs() < 1e-12);
-        // …at the interpolated angle β to the z-axis, pointing away from the axis.
-        assert!((r.w.z.acos() - profile.beta(r.a)).abs() < 1e-9);
-        assert!(Vector3::new(r.p.x, r.p.y, 0.0).dot(&r.w) >= 0.0);
-    }
-    // On the base axis the admissible plane is undefined: a typed error.
-    let on_axis = cubic::fit(&[Point3::new(0.0, 0.0, 0.1), Point3::new(0.0, 0.0, 0.3)], KnotStamps::ChordLength, CubicEnds::Natural)
-        .expect("fit");
-    let flat = AngleProfile::fit(&[0.0, 1.0], &[3.0, 3.0], ScalarEnds::Natural).expect("fit");
-    assert!(ruled_surface(&on_axis, &flat, 4, nu).is_err());
-    assert!(AngleProfile::fit(&[0.0, 1.0], &[3.0, f64::NAN], ScalarEnds::Natural).is_err());
+fn too_few_keys_are_an_error() {
     assert!(SphericalCubic::fit(&[0.0], &[UnitQuaternion::identity()], RotationEnds::Free).is_err());
 }

@@ -2,59 +2,14 @@
 //! each ruling, against the CFV and obstacles; offending parameter ranges and
 //! the control points around them.
 
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::cfv::Cfv;
 use crate::control_point::ControlPoint;
 use crate::ruled_surface::RuledSurface;
 
-/// A static obstacle in B (m).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum Obstacle {
-    /// A sphere.
-    Sphere {
-        /// Centre.
-        centre: Point3<f64>,
-        /// Radius.
-        radius: f64,
-    },
-    /// An oriented box.
-    Cuboid {
-        /// Pose of the box centre.
-        pose: Isometry3<f64>,
-        /// Half-extents along the box axes.
-        half_extents: Vector3<f64>,
-    },
-    /// A capsule between two points.
-    Capsule {
-        /// First end.
-        a: Point3<f64>,
-        /// Second end.
-        b: Point3<f64>,
-        /// Radius.
-        radius: f64,
-    },
-}
-
-impl Obstacle {
-    /// Euclidean distance from `x` to the obstacle (0 inside).
-    pub fn distance(&self, x: &Point3<f64>) -> f64 {
-        match self {
-            Obstacle::Sphere { centre, radius } => ((x - centre).norm() - radius).max(0.0),
-            Obstacle::Cuboid { pose, half_extents } => {
-                let l = pose.inverse_transform_point(x).coords;
-                let d = l.abs() - half_extents;
-                d.map(|v| v.max(0.0)).norm()
-            }
-            Obstacle::Capsule { a, b, radius } => {
-                let ab = b - a;
-                let t = if ab.norm_squared() > 0.0 { ((x - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
-                ((x - (a + ab * t)).norm() - radius).max(0.0)
-            }
-        }
-    }
-}
+pub use rpar_mode_kit::Obstacle;
 
 /// The swept EE model: a capsule of `tool_radius` from the tool tip along the
 /// ruling for the ruling length ν, tested at points `spacing` apart.
@@ -181,7 +136,7 @@ mod tests {
 
     #[test]
     fn obstacle_distances() {
-        let b = Obstacle::Cuboid { pose: Isometry3::translation(1.0, 0.0, 0.0), half_extents: Vector3::new(0.1, 0.2, 0.3) };
+        let b = Obstacle::Cuboid { pose: nalgebra::Isometry3::translation(1.0, 0.0, 0.0), half_extents: Vector3::new(0.1, 0.2, 0.3) };
         assert!((b.distance(&Point3::new(1.5, 0.0, 0.0)) - 0.4).abs() < 1e-12);
         assert_eq!(b.distance(&Point3::new(1.0, 0.1, 0.0)), 0.0);
         let c = Obstacle::Capsule { a: Point3::origin(), b: Point3::new(0.0, 0.0, 1.0), radius: 0.1 };

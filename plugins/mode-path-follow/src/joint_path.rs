@@ -38,7 +38,7 @@ pub struct JointPathOptions {
 
 impl Default for JointPathOptions {
     fn default() -> Self {
-        Self { n_segments: 100, fd_step: 1e-3, max_jump: 0.3, length_scale: 0.3, singular_threshold: 0.05 }
+        Self { n_segments: 100, fd_step: 1e-3, max_jump: rpar_mode_kit::BRANCH_JUMP_RAD, length_scale: 0.3, singular_threshold: 0.05 }
     }
 }
 

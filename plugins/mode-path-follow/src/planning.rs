@@ -9,12 +9,12 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use nalgebra::{Point3, UnitQuaternion, Vector3};
-use rpar_sdk::mode::{IssueReason, ModePath, PathIssue, SampledPath};
-use rpar_sdk::{Frame, GeometricPath, IkError, JointTable, ModeError, Pose, RobotModel};
+use rpar_mode_kit::{BranchIk, Collider, IssueRuns};
+use rpar_sdk::mode::{IssueReason, ModePath, SampledPath};
+use rpar_sdk::{Frame, GeometricPath, JointTable, ModeError, Pose, RobotModel};
 
 use crate::check::{SweepReason, check_ruling};
 use crate::indicatrix::indicatrix;
-use crate::joint_path::JointPathOptions;
 use crate::task::tracking_accuracy;
 use crate::workflow::PathFollowMode;
 
@@ -81,71 +81,52 @@ pub fn own_path(mode: &PathFollowMode) -> Option<ModePath> {
     Some(ModePath { path: Box::new(ArcLengthPath::new(d.path().clone())), stamps: mode.control_points().iter().map(|c| c.a).collect() })
 }
 
-/// Extends the last issue of `reason` when sample `k` follows its last
-/// sample, else opens a new one.
-fn push(issues: &mut Vec<(PathIssue, usize)>, reason: IssueReason, k: usize, s: f64) {
-    if let Some((iss, last)) = issues.iter_mut().rev().find(|(i, _)| i.reason == reason)
-        && k == *last + 1
-    {
-        iss.s_end = s;
-        *last = k;
-        return;
-    }
-    issues.push((PathIssue { s_start: s, s_end: s, reason }, k));
-}
-
 /// [`InteractionMode::sample_path`](rpar_sdk::InteractionMode::sample_path):
 /// `s` is taken as the normalised arc length `a` (exact for [`own_path`]).
-/// Pose = curve point + the interpolated EE rotation at `a`; IK seeded by the
-/// previous sample (the task's seed first), a step above
-/// [`JointPathOptions::max_jump`] is a branch jump (`Unreachable`); the tool
-/// capsule along the ruling is checked against the CFV and the obstacles.
+/// Pose = curve point + the interpolated EE rotation at `a`; IK on one
+/// continuous branch ([`BranchIk`], the task's seed first); at every sample
+/// the tool capsule along the ruling against the CFV and the obstacles, and
+/// the robot's links against each other and the obstacles (the mode
+/// toolkit's [`Collider`], §4.4.3 as in pick-and-place; the last link, which
+/// carries the tool, meets the obstacles through the tool capsule: its
+/// radius is the task's model of the real tool).
 pub fn sample(mode: &PathFollowMode, path: &dyn GeometricPath, s: &[f64], robot: &dyn RobotModel) -> Result<SampledPath, ModeError> {
     let profile = mode.profile().ok_or_else(|| ModeError::Rejected("set every control point's orientation first".into()))?;
     let nd = robot.dof();
-    let seed0 = if mode.settings().ik_seed.len() == nd { mode.settings().ik_seed.clone() } else { vec![0.0; nd] };
-    let max_jump = JointPathOptions::default().max_jump;
     let cfv = (!mode.cfv().is_empty()).then_some(mode.cfv());
     let (nu, sweep, obstacles) = (mode.nu(), &mode.settings().sweep, &mode.settings().obstacles);
+    // The swept tool capsule is the model of the end-effector: the link
+    // that carries the tool (the last) is checked against the other links,
+    // and against the obstacles through the capsule only.
+    let collider = Collider::new(nd, &robot.collision_geometry(), obstacles.iter().map(|o| o.to_parry()).collect(), &[])
+        .map_err(|e| ModeError::Rejected(format!("robot collision model: {e}")))?
+        .skip_obstacles_for(nd);
+    let mut branch = BranchIk::new(robot, &mode.settings().ik_seed);
     let mut q = JointTable::zeros(s.len(), nd);
     let mut all_ok = true;
-    let mut prev: Option<Vec<f64>> = None;
     let mut poses = Vec::with_capacity(s.len());
-    let mut issues: Vec<(PathIssue, usize)> = Vec::new();
+    let mut issues = IssueRuns::new();
+    let mut hits = Vec::new();
     for (k, &a) in s.iter().enumerate() {
         let p = path.position(a);
-        let rotation = match profile.rotation(a, &p) {
-            Ok(r) => r,
-            Err(_) => {
-                push(&mut issues, IssueReason::Unreachable, k, a);
-                all_ok = false;
-                poses.push(Pose::from_parts(Frame::Base, Frame::EndEffector, p.coords, UnitQuaternion::identity()));
-                continue;
-            }
+        let Ok(rotation) = profile.rotation(a, &p) else {
+            issues.push(IssueReason::Unreachable, k, a, 1);
+            all_ok = false;
+            poses.push(Pose::from_parts(Frame::Base, Frame::EndEffector, p.coords, UnitQuaternion::identity()));
+            continue;
         };
         let pose = Pose::from_parts(Frame::Base, Frame::EndEffector, p.coords, rotation);
-        let seed = prev.clone().unwrap_or_else(|| seed0.clone());
-        match robot.ik(&pose, &seed).map(|v| v.into_iter().next()) {
-            Ok(Some(v)) => {
-                let v = v.as_slice().to_vec();
-                if prev.as_ref().is_some_and(|pr| pr.iter().zip(&v).any(|(x, y)| (x - y).abs() > max_jump)) {
-                    push(&mut issues, IssueReason::Unreachable, k, a);
-                    all_ok = false;
-                }
-                q.row_mut(k).copy_from_slice(&v);
-                prev = Some(v);
-            }
-            Ok(None) | Err(IkError::Unreachable { .. } | IkError::WrongFrame { .. } | IkError::NotConverged { .. }) => {
-                push(&mut issues, IssueReason::Unreachable, k, a);
-                all_ok = false;
-            }
-            Err(IkError::JointLimit { joint, .. }) => {
-                push(&mut issues, IssueReason::JointLimit { joint }, k, a);
-                all_ok = false;
-            }
-            Err(_) => {
-                push(&mut issues, IssueReason::Unreachable, k, a);
-                all_ok = false;
+        let (qk, problem) = branch.next(&pose);
+        if let Some(reason) = problem {
+            issues.push(reason, k, a, 1);
+            all_ok = false;
+        }
+        if let Some(v) = qk {
+            q.row_mut(k).copy_from_slice(v.as_slice());
+            let fk = robot.fk(v.as_slice()).map_err(|e| ModeError::Rejected(format!("fk at a = {a:.4}: {e}")))?;
+            collider.hits(&fk.links, &mut hits);
+            for h in &hits {
+                issues.push(h.reason(), k, a, 1);
             }
         }
         // eq. 5.7: the ruling W = −z_E from the tool tip P towards the flange.
@@ -155,11 +136,11 @@ pub fn sample(mode: &PathFollowMode, path: &dyn GeometricPath, s: &[f64], robot:
                 SweepReason::OutsideVolume => IssueReason::OutsideVolume,
                 SweepReason::Obstacle(index) => IssueReason::Obstacle { index },
             };
-            push(&mut issues, reason, k, a);
+            issues.push(reason, k, a, 1);
         }
         poses.push(pose);
     }
-    Ok(SampledPath { s: s.to_vec(), poses, q: all_ok.then_some(q), issues: issues.into_iter().map(|(i, _)| i).collect() })
+    Ok(SampledPath { s: s.to_vec(), poses, q: all_ok.then_some(q), issues: issues.into_issues() })
 }
 
 /// Report figures: tracking accuracy of the fitted curve against the

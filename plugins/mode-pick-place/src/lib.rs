@@ -6,9 +6,9 @@
 //!   dense uniform grid — O(1) point queries, whole-path queries;
 //! * [`cylinder`]: the bounding-cylinder swept model BC(o, z, r, h)
 //!   (eq. 4.2–4.3), checked by characteristic points;
-//! * [`collision`]: self-collision with the (dof+1)² collision matrix
-//!   (§4.4.3.1) and robot-vs-obstacle checks with parry ([`convert`]:
-//!   nalgebra ↔ glam);
+//! * self-collision with the (dof+1)² collision matrix (§4.4.3.1),
+//!   robot-vs-obstacle checks, the IK branch and the merged issues come from
+//!   the mode toolkit (`rpar-mode-kit`), which path following shares;
 //! * [`section`]: the task-file section (mm/deg at the edge);
 //! * [`mode`]: [`PickPlaceMode`], the workflow state machine with
 //!   nearest-point selection (eq. 4.4), undo/redo and the path checks.
@@ -27,8 +27,6 @@
 //! ```
 
 pub mod cfv;
-pub mod collision;
-pub mod convert;
 pub mod cylinder;
 pub mod mode;
 pub mod section;

@@ -29,7 +29,7 @@ use rpar_sdk::{
 use rpar_sdk::overlay::{OverlayItem, Rgba, Shape, Style};
 
 use crate::cfv::Cfv;
-use crate::collision::{Collider, Hit};
+use rpar_mode_kit::{BranchIk, Collider, IssueRuns};
 use crate::cylinder::BoundingCylinder;
 use crate::section::{Operations, PickPlaceSection, point_mm};
 
@@ -48,8 +48,6 @@ const DEMO: usize = 1;
 const CREATE: usize = 2;
 const MODIFY: usize = 3;
 
-/// Joint jump between neighbouring samples taken as an IK branch flip (rad).
-const FLIP_THRESHOLD: f64 = 0.35;
 
 /// The part of the mode that undo/redo restores.
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -237,7 +235,7 @@ impl PickPlaceMode {
             let mut hits = Vec::new();
             col.hits(&fk.links, &mut hits);
             if let Some(h) = hits.first() {
-                return Err(rejected(format!("{what} at {}: {}", mm(p), describe_hit(h))));
+                return Err(rejected(format!("{what} at {}: {}", mm(p), h)));
             }
         }
         Ok(())
@@ -325,9 +323,9 @@ impl PickPlaceMode {
             (o.name.clone(), v, t)
         }).collect();
         for (k, o) in sec.obstacles.iter().enumerate() {
-            let (shape, local) = crate::collision::to_parry(k, &o.link_shape())
+            let (shape, local) = rpar_mode_kit::collision::to_parry(k, &o.link_shape())
                 .map_err(|e| field_err(&format!("obstacles[{k}]"), e.to_string()))?;
-            obstacles.push((shape, o.pose() * crate::convert::isometry(&local)));
+            obstacles.push((shape, o.pose() * rpar_mode_kit::convert::isometry(&local)));
         }
         let col = Collider::new(robot.dof(), &robot.collision_geometry(), obstacles, &sec.excluded_pairs)
             .map_err(|e| field_err("robot", e.to_string()))?;
@@ -354,85 +352,52 @@ impl PickPlaceMode {
         let col = self.collider.as_deref();
         let start = self.edit.start.ok_or_else(|| rejected("no start point"))?;
         let seed0 = self.seed.clone().unwrap_or_else(|| Self::default_seed(robot));
-        let mut prev: Option<JointVector> = self.solve(robot, &start, &seed0).ok();
+        // The branch starts at the start point's solution, so the first
+        // sample is checked against it too.
+        let mut branch = match self.solve(robot, &start, &seed0) {
+            Ok(q0) => BranchIk::continuing(robot, q0),
+            Err(_) => BranchIk::new(robot, &seed0),
+        };
         let n = s.len();
         let nd = robot.dof();
         let mut q = JointTable::zeros(n, nd);
         let mut all_ok = true;
         let mut poses = Vec::with_capacity(n);
-        let mut issues: Vec<(PathIssue, usize)> = Vec::new();
-        // A sample k extends the last run of the same reason when it follows
-        // that run's last sample within `gap` samples (1 for IK, which runs on
-        // every sample; the stride for the strided CFV/collision checks).
-        let push = |reason: IssueReason, k: usize, sk: f64, gap: usize, issues: &mut Vec<(PathIssue, usize)>| {
-            if let Some((iss, last)) = issues.iter_mut().rev().find(|(i, _)| i.reason == reason)
-                && k >= *last
-                && k <= *last + gap
-            {
-                iss.s_end = sk;
-                *last = k;
-                return;
-            }
-            issues.push((PathIssue { s_start: sk, s_end: sk, reason }, k));
-        };
+        // IK runs on every sample (gap 1); the CFV and collision checks on
+        // every `stride`-th (gap = stride).
+        let mut issues = IssueRuns::new();
         let mut pts = Vec::with_capacity(self.cylinder.point_count());
         let mut hits = Vec::new();
         let stride = self.check_stride.max(1);
         for (k, &sk) in s.iter().enumerate() {
             let p = path.position(sk);
             let t = tool_down_pose(&p);
-            poses.push(Pose::new(Frame::Base, Frame::EndEffector, t));
-            let seed = prev.as_ref().map(|v| v.as_slice().to_vec()).unwrap_or_else(|| seed0.clone());
             let pose = Pose::new(Frame::Base, Frame::EndEffector, t);
-            let qk = match robot.ik(&pose, &seed) {
-                Ok(sols) => match sols.into_iter().next() {
-                    Some(v) => {
-                        let jump = prev.as_ref().map(|p| (p - &v).amax()).unwrap_or(0.0);
-                        if jump > FLIP_THRESHOLD {
-                            push(IssueReason::Unreachable, k, sk, 1, &mut issues);
-                            all_ok = false;
-                        }
-                        Some(v)
-                    }
-                    None => None,
-                },
-                Err(IkError::JointLimit { joint, .. }) => {
-                    push(IssueReason::JointLimit { joint }, k, sk, 1, &mut issues);
-                    None
-                }
-                Err(_) => {
-                    push(IssueReason::Unreachable, k, sk, 1, &mut issues);
-                    None
-                }
-            };
+            poses.push(pose.clone());
+            let (qk, problem) = branch.next(&pose);
+            if let Some(reason) = problem {
+                issues.push(reason, k, sk, 1);
+                all_ok = false;
+            }
             let checked = k % stride == 0 || k + 1 == n;
-            match &qk {
-                Some(v) => {
-                    q.row_mut(k).copy_from_slice(v.as_slice());
-                    if checked && let Some(col) = col {
-                        let fk = robot.fk(v.as_slice()).map_err(|e| rejected(e.to_string()))?;
-                        col.hits(&fk.links, &mut hits);
-                        for h in &hits {
-                            let reason = match *h {
-                                Hit::SelfCollision(a, b) => IssueReason::SelfCollision { link_a: a, link_b: b },
-                                Hit::Obstacle(i) => IssueReason::Obstacle { index: i },
-                            };
-                            push(reason, k, sk, stride, &mut issues);
-                        }
+            if let Some(v) = &qk {
+                q.row_mut(k).copy_from_slice(v.as_slice());
+                if checked && let Some(col) = col {
+                    let fk = robot.fk(v.as_slice()).map_err(|e| rejected(e.to_string()))?;
+                    col.hits(&fk.links, &mut hits);
+                    for h in &hits {
+                        issues.push(h.reason(), k, sk, stride);
                     }
-                    prev = Some(v.clone());
                 }
-                None => all_ok = false,
             }
             if checked {
                 self.cylinder.points_into(&t, &mut pts);
                 if cfv.first_outside(&pts).is_some() {
-                    push(IssueReason::OutsideVolume, k, sk, stride, &mut issues);
+                    issues.push(IssueReason::OutsideVolume, k, sk, stride);
                 }
             }
         }
-        let issues = issues.into_iter().map(|(i, _)| i).collect();
-        Ok(SampledPath { s: s.to_vec(), poses, q: all_ok.then_some(q), issues })
+        Ok(SampledPath { s: s.to_vec(), poses, q: all_ok.then_some(q), issues: issues.into_issues() })
     }
 }
 
@@ -442,25 +407,6 @@ fn segment_distance(x: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
     let l2 = d.norm_squared();
     let u = if l2 > 0.0 { ((x - a).dot(&d) / l2).clamp(0.0, 1.0) } else { 0.0 };
     (a + d * u - x).norm()
-}
-
-/// One line about a collision.
-pub fn describe_hit(h: &Hit) -> String {
-    match h {
-        Hit::SelfCollision(a, b) => format!("self-collision of links {a}–{b}"),
-        Hit::Obstacle(k) => format!("collision with obstacle {k}"),
-    }
-}
-
-/// One line about an issue reason.
-pub fn describe_reason(r: &IssueReason) -> String {
-    match r {
-        IssueReason::OutsideVolume => "the bounding cylinder leaves the CFV".into(),
-        IssueReason::SelfCollision { link_a, link_b } => format!("self-collision of links {link_a}–{link_b}"),
-        IssueReason::Obstacle { index } => format!("collision with obstacle {index}"),
-        IssueReason::Unreachable => "unreachable (no IK solution on a continuous branch)".into(),
-        IssueReason::JointLimit { joint } => format!("joint {joint} range exceeded"),
-    }
 }
 
 impl InteractionMode for PickPlaceMode {

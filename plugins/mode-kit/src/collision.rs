@@ -71,6 +71,22 @@ pub enum Hit {
     Obstacle(usize),
 }
 
+impl std::fmt::Display for Hit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Display::fmt(&self.reason(), f)
+    }
+}
+
+impl Hit {
+    /// The issue reason of the hit.
+    pub fn reason(&self) -> rpar_sdk::mode::IssueReason {
+        match *self {
+            Hit::SelfCollision(link_a, link_b) => rpar_sdk::mode::IssueReason::SelfCollision { link_a, link_b },
+            Hit::Obstacle(index) => rpar_sdk::mode::IssueReason::Obstacle { index },
+        }
+    }
+}
+
 /// The robot's collision model, the collision matrix and the static obstacles.
 #[derive(Clone, Debug)]
 pub struct Collider {
@@ -81,6 +97,8 @@ pub struct Collider {
     check: Vec<bool>,
     /// Shape pairs (indices into `links`) to test, from the matrix.
     pairs: Vec<(usize, usize)>,
+    /// Links not checked against obstacles (a mode's own tool model stands for them).
+    no_obstacle_check: Vec<usize>,
 }
 
 impl Collider {
@@ -130,7 +148,15 @@ impl Collider {
                 (Placed { owner: k, offset, shape }, aabb)
             })
             .collect();
-        Ok(Self { dof, links, obstacles, check, pairs })
+        Ok(Self { dof, links, obstacles, check, pairs, no_obstacle_check: Vec::new() })
+    }
+
+    /// Stops checking `link` against the obstacles (self-collision checks of
+    /// it stay): for a mode whose own swept tool model stands for the link
+    /// that carries the tool (path following's tool capsule, §5.3.4).
+    pub fn skip_obstacles_for(mut self, link: usize) -> Self {
+        self.no_obstacle_check.push(link);
+        self
     }
 
     /// The (dof+1)² collision matrix, row-major: true = the pair is checked.
@@ -173,7 +199,7 @@ impl Collider {
         }
         for (o, aabb) in &self.obstacles {
             for (i, l) in self.links.iter().enumerate() {
-                if l.owner == 0 || !world[i].1.intersects(aabb) {
+                if l.owner == 0 || self.no_obstacle_check.contains(&l.owner) || !world[i].1.intersects(aabb) {
                     continue;
                 }
                 if intersection_test(&world[i].0, &*l.shape, &o.offset, &*o.shape).map(|r| r.intersecting).unwrap_or(false) {

@@ -1,0 +1,26 @@
+//! # rpar-mode-kit
+//!
+//! What the interaction modes share, so that every mode checks a path the
+//! same way (thesis §4.4.3): depends on the SDK and parry only.
+//!
+//! * [`collision`]: the robot's link shapes in parry, the collision matrix
+//!   (adjacent links skipped, §4.4.3.1), self-collision and link–obstacle
+//!   hits at one configuration ([`Collider`]).
+//! * [`obstacle`]: static obstacle primitives in B ([`Obstacle`]) with their
+//!   distance and their parry shape.
+//! * [`branch`]: IK along a path on one continuous branch ([`BranchIk`]):
+//!   each sample seeded by the previous one, a joint step above
+//!   [`BRANCH_JUMP_RAD`] reported as a branch jump.
+//! * [`issues`]: failed checks merged into parameter ranges ([`IssueRuns`]).
+//! * [`convert`]: nalgebra ↔ parry.
+
+pub mod branch;
+pub mod collision;
+pub mod convert;
+pub mod issues;
+pub mod obstacle;
+
+pub use branch::{BRANCH_JUMP_RAD, BranchIk};
+pub use collision::{Collider, Hit, ShapeError};
+pub use issues::IssueRuns;
+pub use obstacle::Obstacle;
