@@ -3,6 +3,8 @@
 //! What the interaction modes share, so that every mode checks a path the
 //! same way (thesis §4.4.3): depends on the SDK and parry only.
 //!
+//! * [`cfv`]: the collision-free volume (eq. 4.1), one index for both
+//!   modes: incremental insertion, point, ball and whole-path queries.
 //! * [`collision`]: the robot's link shapes in parry, the collision matrix
 //!   (adjacent links skipped, §4.4.3.1), self-collision and link–obstacle
 //!   hits at one configuration ([`Collider`]).
@@ -15,12 +17,14 @@
 //! * [`convert`]: nalgebra ↔ parry.
 
 pub mod branch;
+pub mod cfv;
 pub mod collision;
 pub mod convert;
 pub mod issues;
 pub mod obstacle;
 
 pub use branch::{BRANCH_JUMP_RAD, BranchIk};
+pub use cfv::{Cfv, CfvError};
 pub use collision::{Collider, Hit, ShapeError};
 pub use issues::IssueRuns;
 pub use obstacle::Obstacle;

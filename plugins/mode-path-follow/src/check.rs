@@ -5,7 +5,7 @@
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::cfv::Cfv;
+use rpar_mode_kit::Cfv;
 use crate::control_point::ControlPoint;
 use crate::ruled_surface::RuledSurface;
 

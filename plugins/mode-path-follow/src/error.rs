@@ -9,6 +9,9 @@ pub enum PathFollowError {
     /// A step needs the curve model, which does not exist yet.
     #[error("no curve model yet: trace the curve first")]
     NoCurve,
+    /// The CFV cannot hold the spheres.
+    #[error(transparent)]
+    Cfv(#[from] rpar_mode_kit::CfvError),
     /// The session has no interpolator to fit the curve and the orientations with.
     #[error("no active interpolator: path following fits the traced curve and the EE orientations with the session's interpolator")]
     NoInterpolator,

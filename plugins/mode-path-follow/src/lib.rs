@@ -7,7 +7,6 @@
 //! (§5.3.1, §5.3.4.1) → ruled surface (eq. 5.6–5.7) checked against the CFV
 //! and obstacles → joint path (IK) for the optimiser.
 
-pub mod cfv;
 pub mod check;
 pub mod control_point;
 pub mod error;
@@ -25,7 +24,7 @@ pub mod synth;
 pub mod task;
 pub mod workflow;
 
-pub use cfv::Cfv;
+pub use rpar_mode_kit::Cfv;
 pub use check::{Obstacle, SweepIssue, SweepModel, SweepReason};
 pub use control_point::ControlPoint;
 pub use error::PathFollowError;

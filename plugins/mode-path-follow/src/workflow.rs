@@ -14,7 +14,7 @@ use rpar_sdk::overlay::{OverlayItem, Shape, Style};
 use rpar_sdk::{FitOptions, Frame, GeometricPath, InteractionMode, Interpolator, ModeError, Overlay, Pose, ProbeAction, ProbeEvent, Rgba, RobotModel};
 use serde::{Deserialize, Serialize};
 
-use crate::cfv::Cfv;
+use rpar_mode_kit::Cfv;
 use crate::check::{Obstacle, SweepIssue, SweepModel, SweepReason, check_ruling, check_surface};
 use crate::control_point::{ControlPoint, renumber};
 use crate::error::PathFollowError;
@@ -486,12 +486,14 @@ impl PathFollowMode {
         self.rebuild(ctx)
     }
 
-    /// Adds a CFV sphere at `x` if it is at least the spacing from the last one.
-    pub fn add_cfv_sample(&mut self, x: Point3<f64>) {
+    /// Adds a CFV sphere at `x` if it is at least the spacing from the last
+    /// one; a point the CFV cannot hold (not finite, absurdly far) is an error.
+    pub fn add_cfv_sample(&mut self, x: Point3<f64>) -> Result<(), PathFollowError> {
         let far = self.cfv.centres().last().is_none_or(|l| (l - x).norm() >= self.settings.cfv_spacing);
         if far {
-            self.cfv.push(x);
+            self.cfv.push(x)?;
         }
+        Ok(())
     }
 
     fn nearest_cp(&self, x: &Point3<f64>) -> Option<usize> {
@@ -544,7 +546,7 @@ impl PathFollowMode {
                 self.trace.push(p);
             }
             if self.sweeping {
-                self.add_cfv_sample(p);
+                self.add_cfv_sample(p)?;
             }
         }
         let not_allowed = |a: ProbeAction, s: Step| Err(PathFollowError::InvalidInput(format!("action {a} is not allowed in step {}", s.id())));
@@ -583,7 +585,7 @@ impl PathFollowMode {
             (Step::Cfv, ProbeAction::Primary) => {
                 let (p, _) = need_tip()?;
                 self.sweeping = true;
-                self.add_cfv_sample(p);
+                self.add_cfv_sample(p)?;
                 Ok(ModeResponse::OverlayChanged)
             }
             (Step::Cfv, ProbeAction::Release) => {

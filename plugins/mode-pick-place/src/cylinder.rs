@@ -9,7 +9,7 @@
 use nalgebra::{Isometry3, Point3};
 use serde::{Deserialize, Serialize};
 
-use crate::cfv::Cfv;
+use rpar_mode_kit::Cfv;
 
 /// Default rings of characteristic points (both rims and the middle).
 pub const DEFAULT_RINGS: usize = 3;

@@ -2,8 +2,7 @@
 //!
 //! The `mode/pick-and-place` provider (thesis ch. 4, Fig. 4.1):
 //!
-//! * [`cfv`]: the collision-free volume (eq. 4.1), a union of spheres in a
-//!   dense uniform grid — O(1) point queries, whole-path queries;
+//! * the collision-free volume (eq. 4.1, [`Cfv`]) is the mode toolkit's;
 //! * [`cylinder`]: the bounding-cylinder swept model BC(o, z, r, h)
 //!   (eq. 4.2–4.3), checked by characteristic points;
 //! * self-collision with the (dof+1)² collision matrix (§4.4.3.1),
@@ -26,12 +25,11 @@
 //! assert_eq!(mode.steps()[0].id, "set-start-goal");
 //! ```
 
-pub mod cfv;
 pub mod cylinder;
 pub mod mode;
 pub mod section;
 
-pub use cfv::{Cfv, CfvError};
+pub use rpar_mode_kit::{Cfv, CfvError};
 pub use cylinder::BoundingCylinder;
 pub use mode::{PickPlaceMode, Selection, tool_down_pose};
 pub use section::PickPlaceSection;

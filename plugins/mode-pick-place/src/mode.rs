@@ -28,7 +28,7 @@ use rpar_sdk::{
 };
 use rpar_sdk::overlay::{OverlayItem, Rgba, Shape, Style};
 
-use crate::cfv::Cfv;
+use rpar_mode_kit::Cfv;
 use rpar_mode_kit::{BranchIk, Collider, IssueRuns};
 use crate::cylinder::BoundingCylinder;
 use crate::section::{Operations, PickPlaceSection, point_mm};
