@@ -1,0 +1,160 @@
+//! The re-plan context: the providers and settings of one planning
+//! session without the mode, and what one re-plan produces.
+
+use std::sync::Arc;
+
+use rpar_sdk::mode::{ModeContext, SampledPath};
+use rpar_sdk::{GeometricPath, InteractionMode, Interpolator, JointPath, Optimizer, OptimizerContext, OptimizerParams, RobotModel, Trajectory};
+
+use crate::simulate::{SimConfig, SimReport, simulate_trajectory};
+use crate::tuning::{TuningConfig, TuningReport, tune_prepared};
+use super::*;
+
+/// The settings a re-plan needs.
+#[derive(Clone, Debug)]
+pub struct TaskSettings {
+    /// Name.
+    pub name: String,
+    /// Planning.
+    pub plan: task::PlanSettings,
+    /// Simulation.
+    pub sim: task::SimSettings,
+}
+
+/// What one re-plan produced (no files).
+pub struct Replan {
+    /// The fitted path.
+    pub path: Box<dyn GeometricPath>,
+    /// The sampled path (poses, q, issues).
+    pub samples: SampledPath,
+    /// Knot stamps of the request points (chord length, eq. 4.5).
+    pub stamps: Vec<f64>,
+    /// The request points.
+    pub points: Vec<nalgebra::Point3<f64>>,
+    /// Joint path, trajectory and simulation, when the checks passed.
+    pub plan: Option<(JointPath, Trajectory, Option<SimReport>)>,
+}
+
+/// The providers and settings of a re-plan without the mode (cheap to
+/// clone, `Send`): a host plans a mode snapshot
+/// ([`InteractionMode::snapshot`]) with it off its main thread.
+#[derive(Clone)]
+pub struct PlanContext {
+    /// The robot.
+    pub robot: Arc<dyn RobotModel>,
+    /// The interpolator.
+    pub interpolator: Arc<dyn Interpolator>,
+    /// The optimiser.
+    pub optimizer: Arc<dyn Optimizer>,
+    /// Settings.
+    pub task: TaskSettings,
+}
+
+impl PlanContext {
+    /// The context a mode sees.
+    pub fn mode_context(&self) -> ModeContext<'_> {
+        ModeContext { robot: Some(&*self.robot), interpolator: Some(&*self.interpolator) }
+    }
+
+    /// Fit → samples → checks → joint path → optimise (κ of the task) →
+    /// simulate (when `simulate`), for `mode`'s present path request.
+    pub fn replan(&self, mode: &dyn InteractionMode, simulate: bool) -> Result<Replan, PlanFailure> {
+        let req = mode.path_request().ok_or(PlanFailure::NoPath)?;
+        let ctx = self.mode_context();
+        // A mode that fits its own path (a traced curve, §5.3.2) supplies it
+        // with its segment stamps; otherwise fit the request points.
+        let (path, stamps) = match mode.own_path(&ctx) {
+            Some(own) => (own.path, own.stamps),
+            None => (self.interpolator.fit(&req.points, &req.fit).map_err(|e| stage("fit")(&e))?, chord_stamps(&req.points)),
+        };
+        let n = self.task.plan.segments;
+        let s = path.arc_length_samples(2 * n);
+        let samples = mode.sample_path(&*path, &s, &ctx).map_err(|e| stage("sample")(&e))?;
+        let plan = match (&samples.q, samples.issues.is_empty()) {
+            (Some(q), true) => {
+                let jp = jointpath::from_samples(n, q).map_err(|e| stage("joint-path")(&e))?;
+                let params = OptimizerParams { kappa_tau: self.task.plan.kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
+                let traj = self.optimizer.optimize(&*self.robot, &jp, self.robot.limits(), &params).map_err(|e| stage("optimise")(&e))?;
+                let sim = if simulate { Some(self.simulate(&traj)?) } else { None };
+                Some((jp, traj, sim))
+            }
+            _ => None,
+        };
+        Ok(Replan { path, samples, stamps, points: req.points, plan })
+    }
+
+    /// The trajectory of `jp` at `kappa_tau` (κ_v of the task).
+    pub fn optimize(&self, jp: &JointPath, kappa_tau: f64) -> Result<Trajectory, PlanFailure> {
+        let params = OptimizerParams { kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
+        self.optimizer.optimize(&*self.robot, jp, self.robot.limits(), &params).map_err(|e| stage("optimise")(&format!("κ_τ = {kappa_tau}: {e}")))
+    }
+
+    /// The simulation settings of the task (gains: the task's, else the
+    /// robot's suggestion, else [`crate::simulate::FALLBACK_GAINS`]).
+    pub fn sim_config(&self) -> SimConfig {
+        let period = self.task.sim.control_period_s.unwrap_or(self.task.plan.period_s);
+        let mut cfg = SimConfig { control_period: period, law: self.task.sim.law, ..SimConfig::for_robot(&*self.robot) };
+        if let Some(kp) = &self.task.sim.kp {
+            cfg.gains.kp = kp.clone();
+        }
+        if let Some(kd) = &self.task.sim.kd {
+            cfg.gains.kd = kd.clone();
+        }
+        cfg
+    }
+
+    /// Simulates `traj` with the task's controller.
+    pub fn simulate(&self, traj: &Trajectory) -> Result<SimReport, PlanFailure> {
+        simulate_trajectory(&*self.robot, traj, self.robot.limits(), &self.sim_config()).map_err(|e| stage("simulate")(&e))
+    }
+
+    /// The §4.5.3 loop on `jp` (thesis ladder unless the task gives one):
+    /// simulate, adjust the gains of the halting joint up to k times, then
+    /// re-plan with the next larger κ_τ.
+    pub fn tune(&self, jp: &JointPath) -> Result<TuningReport, PlanFailure> {
+        let mut context = self.optimizer.prepare(&*self.robot, jp, self.robot.limits()).map_err(|e| stage("optimise")(&e))?;
+        self.tune_prepared(&mut *context)
+    }
+
+    /// [`tune`](Self::tune) on a path the optimiser has prepared
+    /// ([`Optimizer::prepare`] with the robot's limits).
+    pub fn tune_prepared(&self, context: &mut dyn OptimizerContext) -> Result<TuningReport, PlanFailure> {
+        let t = &self.task.sim.tuning;
+        let mut config = TuningConfig {
+            params: OptimizerParams { kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() },
+            tries_per_kappa: t.tries_per_kappa,
+            sim: self.sim_config(),
+            ..TuningConfig::default()
+        };
+        if let Some(l) = &t.kappa_ladder {
+            config.kappa_ladder = l.clone();
+        }
+        tune_prepared(&*self.robot, context, self.robot.limits(), &config).map_err(|e| stage("tune")(&e))
+    }
+
+    /// The trajectory of the prepared path at every κ_τ of `kappas` (κ_v of
+    /// the task): one path-dynamics evaluation for the whole ladder.
+    pub fn ladder(&self, context: &mut dyn OptimizerContext, kappas: &[f64]) -> Vec<Result<Trajectory, PlanFailure>> {
+        kappas
+            .iter()
+            .map(|&kappa_tau| {
+                let params = OptimizerParams { kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
+                context.solve(&params).map_err(|e| stage("optimise")(&format!("κ_τ = {kappa_tau}: {e}")))
+            })
+            .collect()
+    }
+}
+
+pub(crate) fn chord_stamps(points: &[nalgebra::Point3<f64>]) -> Vec<f64> {
+    let mut t = vec![0.0];
+    for w in points.windows(2) {
+        let last = t.last().copied().unwrap_or(0.0);
+        t.push(last + (w[1] - w[0]).norm());
+    }
+    let total = t.last().copied().unwrap_or(1.0).max(1e-300);
+    t.iter().map(|x| x / total).collect()
+}
+
+pub(crate) fn segment_of(stamps: &[f64], s: f64) -> usize {
+    stamps.partition_point(|&t| t <= s).saturating_sub(1).min(stamps.len().saturating_sub(2))
+}
