@@ -19,19 +19,22 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion};
 use rpar_sdk::mode::{
-    IssueReason, ModeContext, ModeResponse, ParamValue, Parameter, PathIssue, PathRequest, SampledPath, SectionError,
+    ModeContext, ModeResponse, ParamValue, Parameter, PathIssue, PathRequest, SampledPath, SectionError,
     StepInfo,
 };
 use rpar_sdk::{
-    FitOptions, Frame, GeometricPath, IkError, InteractionMode, JointTable, JointVector, ModeError, Overlay, Pose,
+    FitOptions, Frame, GeometricPath, IkError, InteractionMode, JointVector, ModeError, Overlay, Pose,
     ProbeAction, ProbeEvent, RobotModel,
 };
-use rpar_sdk::overlay::{OverlayItem, Rgba, Shape, Style};
 
 use rpar_mode_kit::Cfv;
-use rpar_mode_kit::{BranchIk, Collider, IssueRuns};
+use rpar_mode_kit::Collider;
 use crate::cylinder::BoundingCylinder;
 use crate::section::{Operations, PickPlaceSection, point_mm};
+
+mod overlay;
+mod planning;
+mod section_load;
 
 /// Workflow steps, in order.
 pub const STEPS: [(&str, &str, &str); 7] = [
@@ -295,110 +298,6 @@ impl PickPlaceMode {
         Ok(ModeResponse::StepChanged { to: STEPS[self.step].0.to_owned() })
     }
 
-    /// Builds a mode from a parsed section; the current mode is not touched.
-    fn build_from_section(&self, sec: &PickPlaceSection, robot: &dyn RobotModel) -> Result<Self, SectionError> {
-        let field_err = |field: &str, message: String| SectionError { position: None, field: Some(field.to_owned()), message };
-        let mut m = PickPlaceMode::new();
-        m.ops = sec.operations.clone();
-        let c = &sec.cylinder;
-        if !(c.radius_mm > 0.0 && c.height_mm > 0.0 && c.origin_offset_mm.is_finite()) {
-            return Err(field_err("cylinder", "radius_mm and height_mm must be > 0".into()));
-        }
-        m.cylinder = BoundingCylinder::new(c.radius_mm * 1e-3, c.height_mm * 1e-3, c.origin_offset_mm * 1e-3, c.rings, c.around);
-        if let Some(seed) = &sec.ik_seed_deg {
-            if seed.len() != robot.dof() {
-                return Err(field_err("ik_seed_deg", format!("has {} values, the robot has {} joints", seed.len(), robot.dof())));
-            }
-            m.seed = Some(seed.iter().map(|d| d.to_radians()).collect());
-        }
-        let (r0, centres) = sec.cfv.spheres();
-        if centres.is_empty() {
-            return Err(field_err("cfv", "the CFV is empty (no sphere centres)".into()));
-        }
-        m.r0 = r0;
-        m.cfv = Some(Arc::new(Cfv::new(centres, r0).map_err(|e| field_err("cfv", e.to_string()))?));
-        let mut obstacles = Vec::new();
-        m.obstacle_meshes = sec.obstacles.iter().map(|o| {
-            let (v, t) = o.mesh();
-            (o.name.clone(), v, t)
-        }).collect();
-        for (k, o) in sec.obstacles.iter().enumerate() {
-            let (shape, local) = rpar_mode_kit::collision::to_parry(k, &o.link_shape())
-                .map_err(|e| field_err(&format!("obstacles[{k}]"), e.to_string()))?;
-            obstacles.push((shape, o.pose() * rpar_mode_kit::convert::isometry(&local)));
-        }
-        let col = Collider::new(robot.dof(), &robot.collision_geometry(), obstacles, &sec.excluded_pairs)
-            .map_err(|e| field_err("robot", e.to_string()))?;
-        m.collider = Some(Arc::new(col));
-        let start = point_mm(sec.start_mm);
-        let goal = point_mm(sec.goal_mm);
-        m.validate_point(robot, &start, "start").map_err(|e| field_err("start_mm", e.to_string()))?;
-        m.validate_point(robot, &goal, "goal").map_err(|e| field_err("goal_mm", e.to_string()))?;
-        let mut cps = Vec::new();
-        for (i, &p) in sec.control_points_mm.iter().enumerate() {
-            let p = point_mm(p);
-            m.validate_point(robot, &p, &format!("control point {i}"))
-                .map_err(|e| field_err(&format!("control_points_mm[{i}]"), e.to_string()))?;
-            cps.push(p);
-        }
-        m.edit = Edit { start: Some(start), goal: Some(goal), control_points: cps };
-        m.step = if m.edit.control_points.is_empty() { CREATE } else { MODIFY };
-        Ok(m)
-    }
-
-    /// Samples the path for planning (see [`InteractionMode::sample_path`]).
-    fn sample(&self, path: &dyn GeometricPath, s: &[f64], robot: &dyn RobotModel) -> Result<SampledPath, ModeError> {
-        let cfv = self.cfv.as_deref().ok_or_else(|| rejected("no CFV yet"))?;
-        let col = self.collider.as_deref();
-        let start = self.edit.start.ok_or_else(|| rejected("no start point"))?;
-        let seed0 = self.seed.clone().unwrap_or_else(|| Self::default_seed(robot));
-        // The branch starts at the start point's solution, so the first
-        // sample is checked against it too.
-        let mut branch = match self.solve(robot, &start, &seed0) {
-            Ok(q0) => BranchIk::continuing(robot, q0),
-            Err(_) => BranchIk::new(robot, &seed0),
-        };
-        let n = s.len();
-        let nd = robot.dof();
-        let mut q = JointTable::zeros(n, nd);
-        let mut all_ok = true;
-        let mut poses = Vec::with_capacity(n);
-        // IK runs on every sample (gap 1); the CFV and collision checks on
-        // every `stride`-th (gap = stride).
-        let mut issues = IssueRuns::new();
-        let mut pts = Vec::with_capacity(self.cylinder.point_count());
-        let mut hits = Vec::new();
-        let stride = self.check_stride.max(1);
-        for (k, &sk) in s.iter().enumerate() {
-            let p = path.position(sk);
-            let t = tool_down_pose(&p);
-            let pose = Pose::new(Frame::Base, Frame::EndEffector, t);
-            poses.push(pose.clone());
-            let (qk, problem) = branch.next(&pose);
-            if let Some(reason) = problem {
-                issues.push(reason, k, sk, 1);
-                all_ok = false;
-            }
-            let checked = k % stride == 0 || k + 1 == n;
-            if let Some(v) = &qk {
-                q.row_mut(k).copy_from_slice(v.as_slice());
-                if checked && let Some(col) = col {
-                    let fk = robot.fk(v.as_slice()).map_err(|e| rejected(e.to_string()))?;
-                    col.hits(&fk.links, &mut hits);
-                    for h in &hits {
-                        issues.push(h.reason(), k, sk, stride);
-                    }
-                }
-            }
-            if checked {
-                self.cylinder.points_into(&t, &mut pts);
-                if cfv.first_outside(&pts).is_some() {
-                    issues.push(IssueReason::OutsideVolume, k, sk, stride);
-                }
-            }
-        }
-        Ok(SampledPath { s: s.to_vec(), poses, q: all_ok.then_some(q), issues: issues.into_issues() })
-    }
 }
 
 /// Distance from x to the segment a–b.
@@ -596,71 +495,7 @@ impl InteractionMode for PickPlaceMode {
     }
 
     fn overlay(&self) -> Overlay {
-        let mut items = Vec::new();
-        let style = |color, width| Style { color, width };
-        if let Some(cfv) = &self.cfv {
-            items.push(OverlayItem {
-                id: "cfv".into(),
-                shape: Shape::Spheres { centres: cfv.centres().to_vec(), radius: cfv.radius() },
-                style: style(Rgba::VOLUME, 1.0),
-                highlight: false,
-                tooltip: Some(format!("CFV: {} spheres, r0 = {:.1} mm", cfv.len(), cfv.radius() * 1e3)),
-            });
-        }
-        let mut rec: Vec<Point3<f64>> = self.recorded.clone();
-        rec.extend(self.stroke.iter().flatten().copied());
-        if !rec.is_empty() {
-            items.push(OverlayItem {
-                id: "demonstration".into(),
-                shape: Shape::Spheres { centres: rec, radius: self.r0 },
-                style: style(Rgba::VOLUME, 1.0),
-                highlight: self.stroke.is_some(),
-                tooltip: None,
-            });
-        }
-        for (k, (name, vertices, triangles)) in self.obstacle_meshes.iter().enumerate() {
-            items.push(OverlayItem {
-                id: format!("obstacle-{k}"),
-                shape: Shape::Mesh { vertices: vertices.clone(), triangles: triangles.clone() },
-                style: style(Rgba([0.55, 0.55, 0.6, 0.85]), 1.0),
-                highlight: false,
-                tooltip: Some(format!("obstacle {k}: {name}")),
-            });
-        }
-        let ends: Vec<Point3<f64>> = self.edit.start.iter().chain(self.edit.goal.iter()).copied().collect();
-        if !ends.is_empty() {
-            items.push(OverlayItem { id: "start-goal".into(), shape: Shape::Points(ends), style: style(Rgba::GREEN, 12.0), highlight: false, tooltip: Some("start, goal".into()) });
-        }
-        if !self.edit.control_points.is_empty() {
-            items.push(OverlayItem {
-                id: "control-points".into(),
-                shape: Shape::Points(self.edit.control_points.clone()),
-                style: style(Rgba([1.0, 1.0, 1.0, 1.0]), 10.0),
-                highlight: false,
-                tooltip: None,
-            });
-        }
-        if self.step == MODIFY {
-            let all = self.all_points();
-            match self.selection() {
-                Some(Selection::Point(i)) => items.push(OverlayItem {
-                    id: "selection".into(),
-                    shape: Shape::Points(vec![self.edit.control_points[i]]),
-                    style: style(Rgba::YELLOW, 16.0),
-                    highlight: true,
-                    tooltip: Some(format!("control point {i}: Delete, or Primary to move")),
-                }),
-                Some(Selection::Gap(g)) if g + 1 < all.len() => items.push(OverlayItem {
-                    id: "selection".into(),
-                    shape: Shape::Polyline(vec![all[g], all[g + 1]]),
-                    style: style(Rgba::YELLOW, 4.0),
-                    highlight: true,
-                    tooltip: Some(format!("gap {g}: Insert a control point here")),
-                }),
-                _ => {}
-            }
-        }
-        Overlay { items }
+        self.overlay_items()
     }
 
     fn parameters(&self) -> Vec<Parameter> {

@@ -1,0 +1,65 @@
+//! Sampling a fitted path for planning (see `InteractionMode::sample_path`):
+//! the tool-down poses, IK on one branch, the bounding cylinder in the CFV,
+//! self-collision and obstacles (the mode toolkit).
+
+use rpar_sdk::mode::{IssueReason, SampledPath};
+use rpar_sdk::{Frame, GeometricPath, JointTable, ModeError, Pose, RobotModel};
+use rpar_mode_kit::{BranchIk, IssueRuns};
+
+use super::*;
+
+impl PickPlaceMode {
+    /// Samples the path for planning (see [`InteractionMode::sample_path`]).
+    pub(super) fn sample(&self, path: &dyn GeometricPath, s: &[f64], robot: &dyn RobotModel) -> Result<SampledPath, ModeError> {
+        let cfv = self.cfv.as_deref().ok_or_else(|| rejected("no CFV yet"))?;
+        let col = self.collider.as_deref();
+        let start = self.edit.start.ok_or_else(|| rejected("no start point"))?;
+        let seed0 = self.seed.clone().unwrap_or_else(|| Self::default_seed(robot));
+        // The branch starts at the start point's solution, so the first
+        // sample is checked against it too.
+        let mut branch = match self.solve(robot, &start, &seed0) {
+            Ok(q0) => BranchIk::continuing(robot, q0),
+            Err(_) => BranchIk::new(robot, &seed0),
+        };
+        let n = s.len();
+        let nd = robot.dof();
+        let mut q = JointTable::zeros(n, nd);
+        let mut all_ok = true;
+        let mut poses = Vec::with_capacity(n);
+        // IK runs on every sample (gap 1); the CFV and collision checks on
+        // every `stride`-th (gap = stride).
+        let mut issues = IssueRuns::new();
+        let mut pts = Vec::with_capacity(self.cylinder.point_count());
+        let mut hits = Vec::new();
+        let stride = self.check_stride.max(1);
+        for (k, &sk) in s.iter().enumerate() {
+            let p = path.position(sk);
+            let t = tool_down_pose(&p);
+            let pose = Pose::new(Frame::Base, Frame::EndEffector, t);
+            poses.push(pose.clone());
+            let (qk, problem) = branch.next(&pose);
+            if let Some(reason) = problem {
+                issues.push(reason, k, sk, 1);
+                all_ok = false;
+            }
+            let checked = k % stride == 0 || k + 1 == n;
+            if let Some(v) = &qk {
+                q.row_mut(k).copy_from_slice(v.as_slice());
+                if checked && let Some(col) = col {
+                    let fk = robot.fk(v.as_slice()).map_err(|e| rejected(e.to_string()))?;
+                    col.hits(&fk.links, &mut hits);
+                    for h in &hits {
+                        issues.push(h.reason(), k, sk, stride);
+                    }
+                }
+            }
+            if checked {
+                self.cylinder.points_into(&t, &mut pts);
+                if cfv.first_outside(&pts).is_some() {
+                    issues.push(IssueReason::OutsideVolume, k, sk, stride);
+                }
+            }
+        }
+        Ok(SampledPath { s: s.to_vec(), poses, q: all_ok.then_some(q), issues: issues.into_issues() })
+    }
+}
