@@ -20,6 +20,9 @@
 //! methods, so each can later be wrapped behind a `#[repr(C)]` function table
 //! for dynamically loaded plugins (see `docs/decisions/0002-sdk-trait-set.md`).
 
+// `!(x > 0.0)` is used on purpose: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod control;
 pub mod error;
 pub mod export;

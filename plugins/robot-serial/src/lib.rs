@@ -18,6 +18,9 @@
 //! assert!((ee.translation.vector.x - 0.600).abs() < 1e-12);
 //! ```
 
+// `!(x > 0.0)` is used on purpose: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod chain;
 pub mod crba;
 pub mod dh;

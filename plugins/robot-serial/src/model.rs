@@ -20,7 +20,7 @@ use crate::{crba, kinematics, rnea, urdf, wrist};
 #[derive(Clone, Debug, PartialEq)]
 pub enum ModelSource {
     /// A D-H `robot.ron` (kept for saving).
-    Dh(DhRobotFile),
+    Dh(Box<DhRobotFile>),
     /// A URDF file.
     Urdf(PathBuf),
     /// Built in code.
@@ -64,7 +64,7 @@ impl SerialRobot {
     /// From a D-H description.
     pub fn from_dh(file: DhRobotFile) -> Result<Self, ModelError> {
         let chain = file.to_chain()?;
-        Self::from_chain(chain, ModelSource::Dh(file))
+        Self::from_chain(chain, ModelSource::Dh(Box::new(file)))
     }
 
     /// From `robot.ron` text (`file` names it in errors).

@@ -76,7 +76,7 @@ fn urdf_and_ron_of_the_same_robot_agree_to_1e_12() {
     // Same with every term (friction, off-diagonal inertia, tool); rotor inertia is not in URDF.
     let full = scorbot_with_everything();
     let mut file = match full.source() {
-        ModelSource::Dh(f) => f.clone(),
+        ModelSource::Dh(f) => (**f).clone(),
         _ => unreachable!(),
     };
     for j in &mut file.joints {
