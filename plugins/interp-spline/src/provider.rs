@@ -164,17 +164,6 @@ impl Interpolator for SplineInterpolator {
         Ok(Box::new(self.fit_spline(points, options)?))
     }
 
-    /// Scalar interpolation with the same scheme (clamped: zero end slopes).
-    /// `params` must be finite and strictly increasing; `at` is clamped to
-    /// their range and must be finite.
-    fn interpolate_scalar(&self, params: &[f64], values: &[f64], at: &[f64]) -> Result<Vec<f64>, InterpError> {
-        if at.iter().any(|a| !a.is_finite()) {
-            return Err(InterpError::Unsupported("non-finite evaluation parameters"));
-        }
-        let spline = self.scalar_spline(params, values)?;
-        Ok(at.iter().map(|&a| spline.value(a)).collect())
-    }
-
     /// The §5.3.2 curve model (robust least-squares B-spline, GCV knots);
     /// the same for every scheme.
     fn fit_smoothing(&self, samples: &[Point3<f64>]) -> Result<SmoothedCurve, InterpError> {
@@ -183,7 +172,8 @@ impl Interpolator for SplineInterpolator {
         Ok(SmoothedCurve { path: Box::new(model.into_path()), samples_used, interior_knots, noise_sigma })
     }
 
-    /// [`scalar_spline`](Self::scalar_spline) as a profile.
+    /// [`scalar_spline`](Self::scalar_spline) as a profile (clamped: zero
+    /// end slopes); `interpolate_scalar` evaluates it (the SDK default).
     fn fit_scalar(&self, params: &[f64], values: &[f64]) -> Result<Box<dyn ScalarProfile>, InterpError> {
         Ok(Box::new(self.scalar_spline(params, values)?))
     }
