@@ -36,7 +36,7 @@ fn overrides(args: &PlanArgs, registry: &Registry) -> Result<rpar_sdk::Selection
         sel = sel.select(id.as_str(), rpar_sdk::ProviderConfig::default()).map_err(|e| e.to_string())?;
     }
     for o in &args.options {
-        if !o.split_once(':').is_some_and(|(k, _)| ProviderKind::from_prefix(k).is_some()) {
+        if o.split_once(':').is_none_or(|(k, _)| ProviderKind::from_prefix(k).is_none()) {
             return Err(format!("--option {o:?}: expected KIND:KEY=VALUE (KIND: robot, mode, interp, optimizer)"));
         }
     }
