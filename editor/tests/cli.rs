@@ -306,6 +306,35 @@ mod topp {
 mod pipeline {
     use super::rpar;
 
+    /// `rpar plan` swaps providers by id; unknown ids and options without a
+    /// provider are refused before anything runs.
+    #[test]
+    fn plan_takes_providers_by_id() {
+        let out = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("plan-case1-linear");
+        let _ = std::fs::remove_dir_all(&out);
+        let task = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/tasks/case1-pick-and-place.ron");
+        let run = rpar().args(["plan", task, "--use", "optimizer/reachability", "--out"]).arg(&out).output().expect("run rpar");
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let report: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("report.json")).expect("report.json")).expect("JSON");
+        assert_eq!(report["providers"][3], "optimizer/reachability");
+        let run = rpar().args(["plan", task, "--use", "interp/nope", "--out"]).arg(&out).output().expect("run rpar");
+        assert_eq!(run.status.code(), Some(1));
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(err.contains("interp/nope") && err.contains("interp/clamped-cubic"), "{err}");
+        let run = rpar().args(["plan", task, "--option", "robot:path=x.urdf", "--out"]).arg(&out).output().expect("run rpar");
+        assert_eq!(run.status.code(), Some(1));
+        assert!(String::from_utf8_lossy(&run.stderr).contains("--use robot/ID"));
+        // A description file goes to the robot provider that loads files.
+        let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/robots/scorbot-er7/robot.urdf");
+        let run = rpar().args(["robot", "info", urdf]).output().expect("run rpar");
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let info: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON");
+        assert_eq!((info["source"].as_str(), info["dof"].as_u64()), (Some("urdf"), Some(5)));
+        let run = rpar().args(["robot", "info", "robot/nope"]).output().expect("run rpar");
+        assert!(String::from_utf8_lossy(&run.stderr).contains("robot/scorbot-er7"), "the known robots are listed");
+    }
+
     #[test]
     fn plan_then_export_case_one() {
         let out = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("plan-case1");
