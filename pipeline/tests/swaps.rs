@@ -20,7 +20,9 @@ use rpar_sdk::{
 };
 
 fn plan(task: &str, overrides: Selection) -> PlanReport {
-    let dir = std::env::temp_dir().join(format!("rpar-swap-{}-{task}-{}", std::process::id(), overrides.providers.len()));
+    static RUNS: AtomicUsize = AtomicUsize::new(0);
+    let run = RUNS.fetch_add(1, Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("rpar-swap-{}-{task}-{run}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let registry = rpar_builtins::builtin_registry(&repo_assets_root());
     let path: PathBuf = repo_assets_root().join("tasks").join(task);
@@ -43,6 +45,19 @@ fn case_ii_with_the_natural_cubic_differs_from_the_default_and_passes_its_checks
     let (a, b) = (default.duration_s.unwrap(), natural.duration_s.unwrap());
     eprintln!("case II: T = {a:.6} s (clamped-cubic β ends), {b:.6} s (natural-cubic)");
     assert!((a - b).abs() > 1e-6, "the interpolator's orientation profile changes the plan: {a} vs {b}");
+}
+
+#[test]
+fn case_ii_with_the_scorbot_from_its_urdf_gives_the_presets_duration() {
+    let preset = plan("case2-s-curve.ron", Selection::default());
+    let urdf = repo_assets_root().join("robots/scorbot-er7/robot.urdf");
+    let from_urdf = Selection::default().select("robot/serial-chain", ProviderConfig::default().with("path", &urdf.display().to_string())).unwrap();
+    let data = plan("case2-s-curve.ron", from_urdf);
+    assert_eq!(data.providers[0], "robot/serial-chain");
+    assert!(data.checks.passed, "{:?}", data.checks.issues);
+    let (a, b) = (preset.duration_s.unwrap(), data.duration_s.unwrap());
+    eprintln!("case II: preset T = {a:.12} s, URDF T = {b:.12} s");
+    assert!((a - b).abs() < 1e-9, "{a} vs {b}");
 }
 
 #[test]

@@ -34,6 +34,9 @@ pub struct SerialRobot {
     fast: FastChain,
     friction: Vec<Friction>,
     arm: Option<FiveDofArm>,
+    /// The D-H layout of a non-D-H chain the arm's closed form runs on
+    /// (same joint variables and FK; see [`crate::dh_layout`]).
+    arm_chain: Option<Chain>,
     source: ModelSource,
     /// The file the model was read from, if any.
     file: Option<PathBuf>,
@@ -43,9 +46,15 @@ impl SerialRobot {
     /// Builds a robot from a validated chain (validation is repeated here).
     pub fn from_chain(chain: Chain, source: ModelSource) -> Result<Self, ModelError> {
         chain.validate()?;
-        let arm = match &source {
-            ModelSource::Dh(f) => FiveDofArm::detect(&f.rows()),
-            _ => None,
+        let (arm, arm_chain) = match &source {
+            ModelSource::Dh(f) => (FiveDofArm::detect(&f.rows()), None),
+            _ => match crate::dh_layout::dh_layout(&chain) {
+                Some((layout, rows)) => match FiveDofArm::detect(&rows) {
+                    Some(arm) => (Some(arm), Some(layout)),
+                    None => (None, None),
+                },
+                None => (None, None),
+            },
         };
         let file = match &source {
             ModelSource::Urdf(p) => Some(p.clone()),
@@ -56,6 +65,7 @@ impl SerialRobot {
             friction: chain.elements.iter().map(|e| e.friction).collect(),
             chain,
             arm,
+            arm_chain,
             source,
             file,
         })
@@ -109,7 +119,14 @@ impl SerialRobot {
         }
     }
 
-    /// The closed-form arm structure, when the model has one (the Scorbot does).
+    /// The chain the closed-form arm solver runs on: the model's own (D-H),
+    /// or the D-H layout of a URDF chain.
+    fn arm_chain(&self) -> &Chain {
+        self.arm_chain.as_ref().unwrap_or(&self.chain)
+    }
+
+    /// The closed-form arm structure, when the model has one (the Scorbot
+    /// does, from its robot.ron or from a URDF with the same layout).
     pub fn five_dof_arm(&self) -> Option<&FiveDofArm> {
         self.arm.as_ref()
     }
@@ -147,7 +164,7 @@ impl SerialRobot {
     pub fn arm_plane(&self) -> Option<rpar_sdk::ArmPlane> {
         let arm = self.arm.as_ref()?;
         let k1 = -arm.rows()[0].alpha.sin();
-        Some(rpar_sdk::ArmPlane { base: self.chain.base, lateral_offset: arm.delta * k1 })
+        Some(rpar_sdk::ArmPlane { base: self.arm_chain().base, lateral_offset: arm.delta * k1 })
     }
 
     /// The §5.3.1 reduced-wrist mapping of `target` (`T_B_E`).
@@ -157,7 +174,7 @@ impl SerialRobot {
             return Err(WristMapError::ToolNotAxial);
         }
         let k1 = -arm.rows()[0].alpha.sin();
-        wrist::reduce_pose(target, &self.chain.base, arm.delta * k1)
+        wrist::reduce_pose(target, &self.arm_chain().base, arm.delta * k1)
     }
 
     /// The §3.3.5 workspace fan at height `z` (m, in B), for a Scorbot-type arm
@@ -283,7 +300,7 @@ impl RobotModel for SerialRobot {
     fn ik(&self, target: &Pose, seed: &[f64]) -> Result<Vec<JointVector>, IkError> {
         let t = check_target(target, seed, self.dof())?;
         match &self.arm {
-            Some(arm) => solve_five_dof(arm, &self.chain, &t, seed),
+            Some(arm) => solve_five_dof(arm, self.arm_chain(), &t, seed),
             None => solve_dls(&self.chain, &t, seed),
         }
     }

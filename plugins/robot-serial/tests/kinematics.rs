@@ -134,7 +134,10 @@ fn dls_fallback_solves_a_urdf_robot() {
         rpar_robot_serial::ModelSource::Code,
     )
     .expect("valid");
-    assert!(u.five_dof_arm().is_none());
+    // The exported URDF has the preset's D-H layout, so the model takes the
+    // closed form; the damped-least-squares solver every other chain uses is
+    // run on the URDF chain directly.
+    assert!(u.five_dof_arm().is_some());
     let mut g = rng(5);
     for _ in 0..20 {
         let q = random_q(&u, &mut g);
@@ -143,7 +146,7 @@ fn dls_fallback_solves_a_urdf_robot() {
             *s += g.random_range(-0.2..0.2);
         }
         let target = u.fk(&q).expect("fk").end_effector;
-        let sols = u.ik(&Pose::new(Frame::Base, Frame::EndEffector, target), &seed).expect("converges");
+        let sols = rpar_robot_serial::ik::solve_dls(u.chain(), &target, &seed).expect("converges");
         let t = u.fk(sols[0].as_slice()).expect("fk").end_effector;
         assert!((t.translation.vector - target.translation.vector).norm() < 1e-9);
         assert!(t.rotation.angle_to(&target.rotation) < 1e-9);

@@ -305,3 +305,32 @@ fn the_description_for_the_cli() {
     assert!(json.contains("\"wrist_roll\""));
     assert!(matches!(load_robot("nope", &repo_assets_root()), Err(ModelError::UnknownRobot { .. })));
 }
+
+/// A URDF written from the robot.ron has a D-H layout: the URDF model gets
+/// the same closed-form 5-DOF IK, arm plane and §5.3.1 mapping as the preset.
+#[test]
+fn the_shipped_urdf_has_the_presets_closed_form_and_arm_plane() {
+    let ron = scorbot();
+    let urdf = SerialRobot::load_urdf(&preset_dir().join("robot.urdf")).expect("loads");
+    assert!(urdf.five_dof_arm().is_some(), "the D-H layout of the URDF chain is found");
+    let (a, b) = (ron.tool_reach(), urdf.tool_reach());
+    let (rpar_sdk::ToolReach::ArmPlane(a), rpar_sdk::ToolReach::ArmPlane(b)) = (a, b) else { panic!("both reduced wrists: {a:?} {b:?}") };
+    assert!((a.lateral_offset - b.lateral_offset).abs() < 1e-12 && (a.base.translation.vector - b.base.translation.vector).norm() < 1e-12);
+    let mut g = rng(7);
+    for _ in 0..200 {
+        let q = random_q(&ron, &mut g);
+        let target = rpar_sdk::Pose::new(rpar_sdk::Frame::Base, rpar_sdk::Frame::EndEffector, ron.fk(&q).expect("fk").end_effector);
+        let (sa, sb) = (ron.ik(&target, &q).expect("preset IK"), urdf.ik(&target, &q).expect("URDF IK"));
+        assert_eq!(sa.len(), sb.len(), "the same branches");
+        for (x, y) in sa.iter().zip(&sb) {
+            assert!((x - y).amax() < 1e-9, "{x} vs {y}");
+        }
+        let mapped = (ron.reachable_tool_pose(&target.iso).expect("maps"), urdf.reachable_tool_pose(&target.iso).expect("maps"));
+        assert!(mapped.0.rotation.angle_to(&mapped.1.rotation) < 1e-12);
+    }
+    // A chain without the layout (a joint axis along x) has none.
+    let text = std::fs::read_to_string(preset_dir().join("robot.urdf")).expect("read");
+    let tilted = text.replacen("<axis xyz=\"0.0 0.0 1.0\"/>", "<axis xyz=\"1.0 0.0 0.0\"/>", 2);
+    let other = SerialRobot::from_chain(parse_urdf(&tilted, "tilted.urdf", None).expect("parses"), ModelSource::Code).expect("valid");
+    assert!(other.five_dof_arm().is_none());
+}
