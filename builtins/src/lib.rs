@@ -63,12 +63,10 @@ pub fn repo_assets_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets")
 }
 
-/// Tools of the marker-cube tracker plugin that are not a provider — one
-/// stereo pair or folder tracked with its per-marker diagnostics, and the
-/// ChArUco stereo calibration — for `rpar track` and `rpar calibrate`.
+/// A tool of the marker-cube tracker plugin that is not a provider: the
+/// ChArUco stereo calibration of `rpar calibrate` (and its printable board).
 #[cfg(feature = "tracker-markercube")]
 pub mod tracker_tools {
     pub use rpar_tracker_markercube::charuco::CharucoBoardSpec;
     pub use rpar_tracker_markercube::cli::{calibrate_dirs, write_board_png};
-    pub use rpar_tracker_markercube::{track_dirs, track_pair};
 }

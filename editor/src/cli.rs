@@ -30,8 +30,7 @@ pub enum Command {
     Topp(crate::cmd_topp::ToppArgs),
     /// Run a task file through the whole pipeline: path, checks, IK, TOPP, simulation, programs.
     Plan(crate::cmd_plan::PlanArgs),
-    /// Track the marker-cube probe in stereo image pairs (JSON per pair).
-    #[cfg(feature = "tracker-markercube")]
+    /// Run a registered tracker on stereo image pairs (one JSON measurement per pair).
     Track(crate::cmd_track::TrackArgs),
     /// Calibrate a stereo rig from ChArUco board image pairs (or write the printable board).
     #[cfg(feature = "tracker-markercube")]

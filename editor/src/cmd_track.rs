@@ -1,20 +1,29 @@
-//! `rpar track`: the stereo marker-cube tracker on image pairs.
+//! `rpar track`: a tracker from the registry run on stereo image pairs,
+//! one JSON line per pair (its raw measurement), and `rpar calibrate`, the
+//! marker-cube plugin's ChArUco stereo calibration.
 
 use std::path::PathBuf;
 
 use clap::Args;
-use rpar_builtins::tracker_tools::{track_dirs, track_pair};
+use rpar_sdk::registry::TrackerKind;
+use rpar_sdk::{ProviderConfig, ProviderKind, Registry};
 
 /// Options of `rpar track`: one pair (`--left/--right`) or two folders of
 /// pairs (`--left-dir/--right-dir`, one JSON line per pair, in name order).
 #[derive(Args, Debug, Clone)]
 pub struct TrackArgs {
-    /// Stereo calibration (OpenCV FileStorage YAML: K1, D1, K2, D2, R, T, image size).
+    /// The tracker (default: the first registered tracker that reads image sources, option `source`).
+    #[arg(long = "use", value_name = "tracker/ID")]
+    pub tracker: Option<String>,
+    /// Option of the tracker, `KEY=VALUE` (repeatable).
+    #[arg(long = "option", value_name = "KEY=VALUE")]
+    pub options: Vec<String>,
+    /// Stereo calibration (option `calib`; OpenCV FileStorage YAML: K1, D1, K2, D2, R, T, image size).
     #[arg(long)]
-    pub calib: PathBuf,
-    /// Marker-cube model (JSON, metres, frame T).
+    pub calib: Option<PathBuf>,
+    /// Marker-cube model (option `cube`; JSON, metres, frame T).
     #[arg(long)]
-    pub cube: PathBuf,
+    pub cube: Option<PathBuf>,
     /// Left image of one pair.
     #[arg(long, requires = "right", conflicts_with_all = ["left_dir", "right_dir"])]
     pub left: Option<PathBuf>,
@@ -32,23 +41,71 @@ pub struct TrackArgs {
     pub json: bool,
 }
 
-/// Runs `rpar track`; the JSON to print, or a message.
-pub fn run(args: &TrackArgs) -> Result<String, String> {
-    match (&args.left, &args.right, &args.left_dir, &args.right_dir) {
-        (Some(l), Some(r), None, None) => track_pair(&args.calib, &args.cube, l, r)
-            .map(|rec| rec.to_json_line())
-            .map_err(|e| e.to_string()),
-        (None, None, Some(ld), Some(rd)) => {
-            let mut out = Vec::new();
-            track_dirs(&args.calib, &args.cube, ld, rd, &mut out).map_err(|e| e.to_string())?;
-            String::from_utf8(out)
-                .map(|s| s.trim_end().to_owned())
-                .map_err(|e| e.to_string())
-        }
-        _ => Err("give either --left and --right, or --left-dir and --right-dir".to_owned()),
-    }
+fn image_trackers(registry: &Registry) -> String {
+    let ids: Vec<&str> = registry.providers(ProviderKind::Tracker).filter(|i| i.reads_option("source")).map(|i| i.id.as_str()).collect();
+    if ids.is_empty() { "none".into() } else { ids.join(", ") }
 }
 
+/// The most polls of one run (a tracker whose source never ends).
+const MAX_POLLS: usize = 1_000_000;
+
+/// Runs `rpar track`; the JSON lines to print, or a message.
+pub fn run(args: &TrackArgs, registry: &Registry) -> Result<String, String> {
+    let source = match (&args.left, &args.right, &args.left_dir, &args.right_dir) {
+        (Some(l), Some(r), None, None) => format!("pair:{},{}", l.display(), r.display()),
+        (None, None, Some(ld), Some(rd)) => format!("folders:{},{}", ld.display(), rd.display()),
+        _ => return Err("give either --left and --right, or --left-dir and --right-dir".to_owned()),
+    };
+    let id = match &args.tracker {
+        Some(id) => id.clone(),
+        None => registry
+            .providers(ProviderKind::Tracker)
+            .find(|i| i.reads_option("source"))
+            .map(|i| i.id.to_string())
+            .ok_or("no registered tracker reads image sources (option `source`); name one with --use")?,
+    };
+    let info = registry.info(&id).ok_or_else(|| {
+        let known: Vec<&str> = registry.providers(ProviderKind::Tracker).map(|i| i.id.as_str()).collect();
+        format!("no tracker {id:?} is registered (known: {})", known.join(", "))
+    })?;
+    if !info.reads_option("source") {
+        return Err(format!("{id} does not read image sources (option `source`); trackers that do: {}", image_trackers(registry)));
+    }
+    // Raw per-pair measurements: no smoothing, no holding of lost poses.
+    let mut config = ProviderConfig::default().with("source", &source).with("filter", "none").with("hold_s", "0");
+    if let Some(c) = &args.calib {
+        config = config.with("calib", &c.display().to_string());
+    }
+    if let Some(c) = &args.cube {
+        config = config.with("cube", &c.display().to_string());
+    }
+    config.options.extend(crate::resolve::options_for(&args.options, ProviderKind::Tracker, ProviderKind::Tracker)?.options);
+    let mut tracker = registry.create::<TrackerKind>(&id, &config).map_err(|e| e.to_string())?;
+    let mut lines = Vec::new();
+    for k in 0..MAX_POLLS {
+        let now = k as f64 / 30.0;
+        let pose = tracker.poll(now).map_err(|e| e.to_string())?;
+        if tracker.source_ended() {
+            break;
+        }
+        let line = match tracker.last_measurement() {
+            Some(m) => serde_json::to_string(&m),
+            None => {
+                // A tracker without raw measurements: its pose of the tip.
+                let raw = pose.as_ref().map(|p| rpar_sdk::frame::RawPose::from(&p.tip.iso));
+                serde_json::to_string(&serde_json::json!({
+                    "found": pose.as_ref().is_some_and(|p| !p.stale),
+                    "tip_position": raw.map(|r| r.translation),
+                    "tip_quaternion": raw.map(|r| r.rotation_wxyz),
+                }))
+            }
+        };
+        lines.push(line.map_err(|e| e.to_string())?);
+    }
+    Ok(lines.join("\n"))
+}
+
+#[cfg(feature = "tracker-markercube")]
 /// Options of `rpar calibrate`: a stereo calibration from ChArUco board
 /// image pairs (two folders, pairs in name order), written as the
 /// FileStorage YAML `rpar track` and the tracker read.
@@ -86,6 +143,7 @@ pub struct CalibrateArgs {
     pub json: bool,
 }
 
+#[cfg(feature = "tracker-markercube")]
 /// Runs `rpar calibrate`.
 pub fn calibrate(args: &CalibrateArgs) -> Result<String, String> {
     use rpar_builtins::tracker_tools::{CharucoBoardSpec, calibrate_dirs, write_board_png};

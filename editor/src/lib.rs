@@ -16,7 +16,6 @@ pub mod cues;
 pub mod cmd_plan;
 pub mod cmd_robot;
 pub mod cmd_topp;
-#[cfg(feature = "tracker-markercube")]
 pub mod cmd_track;
 pub mod edit;
 pub mod frames;

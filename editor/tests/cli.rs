@@ -389,6 +389,61 @@ mod pipeline {
 mod track {
     use super::rpar;
 
+    /// `rpar track` runs the registered tracker by id on folders of rendered
+    /// pairs: one raw measurement per pair, the tip where the renderer put it.
+    #[test]
+    fn track_measures_rendered_pairs_through_the_registry() {
+        use rpar_tracker_markercube::sources::write_image;
+        use rpar_tracker_markercube::synthetic::{RenderOptions, SequenceConfig, SyntheticSequence};
+        use rpar_tracker_markercube::{CubeModel, StereoRig};
+        let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/tracking");
+        let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("track-rendered");
+        let _ = std::fs::remove_dir_all(&dir);
+        let (ld, rd) = (dir.join("left"), dir.join("right"));
+        std::fs::create_dir_all(&ld).expect("dir");
+        std::fs::create_dir_all(&rd).expect("dir");
+        let rig = StereoRig::load(std::path::Path::new(&format!("{assets}/stereo-synthetic.yaml"))).expect("rig");
+        let cube = CubeModel::load(std::path::Path::new(&format!("{assets}/cube-default.json"))).expect("cube");
+        let mut seq = SyntheticSequence::new(rig, cube.clone(), RenderOptions::default(), SequenceConfig { frames: 6, ..Default::default() }).expect("sequence");
+        let mut truth = Vec::new();
+        for i in 0..6 {
+            let f = seq.frame(i).expect("render");
+            write_image(&ld.join(format!("{i:02}.png")), &f.left).expect("write");
+            write_image(&rd.join(format!("{i:02}.png")), &f.right).expect("write");
+            truth.push(f.stereo_visible().then(|| f.truth.map(|t| cube.tip_pose(&t).translation.vector)).flatten());
+        }
+        let calib = format!("{assets}/stereo-synthetic.yaml");
+        let cube_file = format!("{assets}/cube-default.json");
+        let run = rpar()
+            .args(["track", "--use", "tracker/stereo-marker-cube", "--calib", &calib, "--cube", &cube_file, "--left-dir"])
+            .arg(&ld)
+            .arg("--right-dir")
+            .arg(&rd)
+            .output()
+            .expect("run rpar");
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let text = String::from_utf8_lossy(&run.stdout);
+        let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).expect("a JSON line")).collect();
+        assert_eq!(lines.len(), 6, "one line per pair:\n{text}");
+        // The tracker's own accuracy criterion (tests/accuracy.rs): tip RMS ≤ 3 mm.
+        let (mut checked, mut sq) = (0, 0.0);
+        for (v, t) in lines.iter().zip(&truth) {
+            let Some(t) = t else { continue };
+            assert_eq!(v["found"], true, "{v}");
+            assert!(!v["markers"].as_array().expect("markers").is_empty());
+            let tip: Vec<f64> = v["tip"].as_array().expect("tip").iter().map(|x| x.as_f64().expect("number")).collect();
+            let err = ((tip[0] - t.x).powi(2) + (tip[1] - t.y).powi(2) + (tip[2] - t.z).powi(2)).sqrt();
+            assert!(err < 1e-2, "tip {err} m from the rendered one");
+            sq += err * err;
+            checked += 1;
+        }
+        assert!(checked >= 3, "{checked} pairs with the cube in both views");
+        let rms_mm = (sq / checked as f64).sqrt() * 1e3;
+        assert!(rms_mm <= 3.0, "tip RMS {rms_mm:.2} mm");
+        let run = rpar().args(["track", "--use", "tracker/virtual", "--left-dir"]).arg(&ld).arg("--right-dir").arg(&rd).output().expect("run rpar");
+        assert_eq!(run.status.code(), Some(1), "a tracker without image sources refuses the option");
+    }
+
     #[test]
     fn track_reports_not_found_on_a_blank_pair_and_names_missing_files() {
         let assets = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/tracking");

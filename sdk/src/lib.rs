@@ -65,7 +65,7 @@ pub use registry::{
     Selection,
 };
 pub use robot::{DynamicsTerms, Friction, JointDescription, LinkGeometry, LinkPoses, PathDynamics, RobotDescription, RobotModel};
-pub use tracker::{CameraView, ManualInput, PinholeIntrinsics, TrackedPose, Tracker, TrackerStatus};
+pub use tracker::{CameraView, ManualInput, Measurement, PinholeIntrinsics, TrackedPose, Tracker, TrackerStatus};
 pub use trajectory::Trajectory;
 
 /// Version of this SDK, reported by `rpar plugins` and checked by the plugin ABI.

@@ -85,6 +85,20 @@ pub trait Tracker: Send {
         None
     }
 
+    /// The raw measurement of the last [`poll`](Self::poll) (before any
+    /// filtering or holding), for diagnostics such as `rpar track`. Default:
+    /// none.
+    fn last_measurement(&self) -> Option<Measurement> {
+        None
+    }
+
+    /// Whether the tracker's source has ended (a finite recording or image
+    /// folder played to its end): later polls only hold the last pose.
+    /// Default: `false` (a live source).
+    fn source_ended(&self) -> bool {
+        false
+    }
+
     /// Input from the host's mouse and keyboard, for trackers driven by the
     /// user (a virtual probe). Returns whether the tracker used it.
     fn manual_input(&mut self, _input: &ManualInput) -> bool {
@@ -151,4 +165,24 @@ impl PinholeIntrinsics {
     pub fn project(&self, p_c: &Point3<f64>) -> Option<(f64, f64)> {
         (p_c.z > 0.0).then(|| (self.fx * p_c.x / p_c.z + self.cx, self.fy * p_c.y / p_c.z + self.cy))
     }
+}
+
+/// One raw measurement of a tracker ([`Tracker::last_measurement`]), in the
+/// camera frame C.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Measurement {
+    /// Whether the tracked body was found in this measurement (never a held pose).
+    pub found: bool,
+    /// Origin of the tracked body's frame (e.g. the marker cube's T) in C (m).
+    pub position: Option<[f64; 3]>,
+    /// Its rotation in C, `[w, x, y, z]`.
+    pub quaternion: Option<[f64; 4]>,
+    /// The probe tip in C (m).
+    pub tip: Option<[f64; 3]>,
+    /// Ids of the features (markers) used.
+    pub markers: Vec<i32>,
+    /// RMS reprojection error of the used features (px).
+    pub reprojection_px: Option<f64>,
+    /// Time the measurement took (µs).
+    pub solve_us: u64,
 }

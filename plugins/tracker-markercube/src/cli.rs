@@ -42,6 +42,12 @@ pub struct TrackRecord {
     pub solve_us: u64,
 }
 
+impl From<TrackRecord> for rpar_sdk::Measurement {
+    fn from(r: TrackRecord) -> Self {
+        Self { found: r.found, position: r.position, quaternion: r.quaternion, tip: r.tip, markers: r.markers, reprojection_px: r.reprojection_px, solve_us: r.solve_us }
+    }
+}
+
 impl TrackRecord {
     /// The record of an estimate.
     pub fn from_estimate(cube: &CubeModel, e: &CubeEstimate) -> Self {

@@ -25,7 +25,7 @@
 //! |---|---|---|
 //! | `calib` | stereo calibration YAML | the synthetic BumbleBee2-like rig (only with `source=synthetic`) |
 //! | `cube` | cube model JSON | the default probe (`DICT_4X4_50`, ids 0–4, 50 mm on 60 mm, tip 150 mm) |
-//! | `source` | `synthetic`, `devices:L,R`, `sbs-device:N`, `video:LEFT,RIGHT`, `sbs-video:FILE`, `folders:LEFT_DIR,RIGHT_DIR` | `synthetic` |
+//! | `source` | `synthetic`, `devices:L,R`, `sbs-device:N`, `video:LEFT,RIGHT`, `sbs-video:FILE`, `folders:LEFT_DIR,RIGHT_DIR`, `pair:LEFT.png,RIGHT.png` (one pair) | `synthetic` |
 //! | `registration` | stored `T_C_B` JSON ([`registration::Registration`]) | none (poses in C) |
 //! | `replay` | recorded probe motion in B, JSON ([`synthetic::ProbeRecording`]): `{"fps": 30, "tip_poses_b": [{"t": s, "position_mm": [x,y,z], "quaternion": [w,x,y,z]}, …]}`; rendered by the synthetic cameras at `T_C_T = T_C_B · T_B_tip · T_tip_T` at the recording's times (one frame per poll, looping; [`synthetic::RenderOptions::replay`]). Needs `source=synthetic` and `registration` | none (the built-in Lissajous sweep) |
 //! | `assets_root` | directory that relative paths of `calib`, `cube`, `registration`, `replay` and file sources are resolved against | the working directory |
@@ -96,7 +96,8 @@ impl RparPlugin for TrackerMarkerCubePlugin {
             env!("CARGO_PKG_NAME"),
             env!("CARGO_PKG_VERSION"),
             "stereo ArUco marker-cube probe tracker (OpenCV): cameras, video, image folders or synthetic renderer",
-        )?;
+        )?
+        .with_options(&["source", "calib", "cube", "registration", "replay", "assets_root", "filter", "hold_s"]);
         registry.register::<TrackerKind>(info, |cfg: &ProviderConfig| -> Result<Box<dyn Tracker>, ProviderError> {
             create_tracker(cfg).map(|t| Box::new(t) as Box<dyn Tracker>).map_err(|e| ProviderError { id: PROVIDER_ID.into(), message: e.to_string() })
         })
@@ -191,10 +192,14 @@ pub fn create_tracker(cfg: &ProviderConfig) -> Result<MarkerCubeTracker, MarkerC
             let (a, b) = split2(v, "folders")?;
             Box::new(ImagePairFolders::open(&config_path(cfg, &a), &config_path(cfg, &b))?)
         }
+        Some(("pair", v)) => {
+            let (a, b) = split2(v, "pair")?;
+            Box::new(ImagePairFolders::pair(&config_path(cfg, &a), &config_path(cfg, &b)))
+        }
         _ => {
             return Err(MarkerCubeError::Invalid {
                 what: "provider config",
-                reason: format!("unknown source {source_spec:?} (synthetic, devices:L,R, sbs-device:N, video:L,R, sbs-video:F, folders:L,R)"),
+                reason: format!("unknown source {source_spec:?} (synthetic, devices:L,R, sbs-device:N, video:L,R, sbs-video:F, folders:L,R, pair:L,R)"),
             });
         }
     };

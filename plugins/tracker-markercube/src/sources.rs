@@ -92,6 +92,13 @@ impl ImagePairFolders {
     }
 }
 
+impl ImagePairFolders {
+    /// One stereo pair of image files (a source of one frame).
+    pub fn pair(left: &Path, right: &Path) -> Self {
+        Self { pairs: vec![(left.to_owned(), right.to_owned())], next: 0 }
+    }
+}
+
 impl StereoSource for ImagePairFolders {
     fn next_pair(&mut self) -> Result<Option<StereoFrame>> {
         let Some((l, r)) = self.pairs.get(self.next).cloned() else { return Ok(None) };

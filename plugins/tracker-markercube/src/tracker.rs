@@ -226,6 +226,17 @@ impl MarkerCubeTracker {
 }
 
 impl Tracker for MarkerCubeTracker {
+    /// The last pair's estimate (cube pose and tip in C, markers, RMS
+    /// reprojection error), before the speed gate's hold and the filter.
+    fn last_measurement(&self) -> Option<rpar_sdk::Measurement> {
+        let e = self.last_estimate.as_ref()?;
+        Some(crate::cli::TrackRecord::from_estimate(self.estimator.cube(), e).into())
+    }
+
+    fn source_ended(&self) -> bool {
+        self.ended
+    }
+
     fn poll(&mut self, now: f64) -> std::result::Result<Option<TrackedPose>, TrackerError> {
         if self.ended {
             return Ok(self.hold(now));
