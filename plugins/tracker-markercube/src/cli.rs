@@ -23,57 +23,34 @@ use crate::pose::{CubeEstimate, CubePoseEstimator};
 use crate::sources::{ImagePairFolders, StereoSource, read_grey, write_image};
 use crate::stereo_rig::StereoRig;
 
-/// The JSON record of one stereo pair.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TrackRecord {
-    /// Whether the cube was found in this pair (never a held pose).
-    pub found: bool,
-    /// Origin of T in C (m).
-    pub position: Option<[f64; 3]>,
-    /// Rotation of T in C, `[w, x, y, z]`.
-    pub quaternion: Option<[f64; 4]>,
-    /// Probe tip in C (m).
-    pub tip: Option<[f64; 3]>,
-    /// Ids of the markers used.
-    pub markers: Vec<i32>,
-    /// RMS reprojection error (px) of the used corners.
-    pub reprojection_px: Option<f64>,
-    /// Time to solve this pair (µs), detection included.
-    pub solve_us: u64,
-}
+/// The JSON record of one stereo pair: the SDK's [`Measurement`](rpar_sdk::Measurement)
+/// of the marker cube (T in C, tip in C, markers, RMS reprojection error).
+pub type TrackRecord = rpar_sdk::Measurement;
 
-impl From<TrackRecord> for rpar_sdk::Measurement {
-    fn from(r: TrackRecord) -> Self {
-        Self { found: r.found, position: r.position, quaternion: r.quaternion, tip: r.tip, markers: r.markers, reprojection_px: r.reprojection_px, solve_us: r.solve_us }
-    }
-}
-
-impl TrackRecord {
-    /// The record of an estimate.
-    pub fn from_estimate(cube: &CubeModel, e: &CubeEstimate) -> Self {
-        match &e.pose {
-            Some(p) => {
-                let t = p.translation.vector;
-                let q = p.rotation.quaternion();
-                let tip = cube.tip_pose(p).translation.vector;
-                Self {
-                    found: true,
-                    position: Some([t.x, t.y, t.z]),
-                    quaternion: Some([q.w, q.i, q.j, q.k]),
-                    tip: Some([tip.x, tip.y, tip.z]),
-                    markers: e.markers.clone(),
-                    reprojection_px: Some(e.reprojection_px),
-                    solve_us: e.solve_us,
-                }
+/// The record of an estimate.
+pub fn record_of(cube: &CubeModel, e: &CubeEstimate) -> TrackRecord {
+    match &e.pose {
+        Some(p) => {
+            let t = p.translation.vector;
+            let q = p.rotation.quaternion();
+            let tip = cube.tip_pose(p).translation.vector;
+            TrackRecord {
+                found: true,
+                position: Some([t.x, t.y, t.z]),
+                quaternion: Some([q.w, q.i, q.j, q.k]),
+                tip: Some([tip.x, tip.y, tip.z]),
+                markers: e.markers.clone(),
+                reprojection_px: Some(e.reprojection_px),
+                solve_us: e.solve_us,
             }
-            None => Self { found: false, position: None, quaternion: None, tip: None, markers: Vec::new(), reprojection_px: None, solve_us: e.solve_us },
         }
+        None => TrackRecord { found: false, position: None, quaternion: None, tip: None, markers: Vec::new(), reprojection_px: None, solve_us: e.solve_us },
     }
+}
 
-    /// One line of JSON.
-    pub fn to_json_line(&self) -> String {
-        serde_json::to_string(self).unwrap_or_else(|_| "{\"found\":false}".into())
-    }
+/// One line of JSON.
+pub fn to_json_line(r: &TrackRecord) -> String {
+    serde_json::to_string(r).unwrap_or_else(|_| "{\"found\":false}".into())
 }
 
 /// A tracking session of `rpar track`: calibration and cube loaded once, ROI
@@ -99,7 +76,7 @@ impl TrackSession {
             MarkerCubeError::Image { reason, .. } => MarkerCubeError::Image { path: left.to_owned(), reason },
             other => other,
         })?;
-        Ok(TrackRecord::from_estimate(self.estimator.cube(), &e))
+        Ok(record_of(self.estimator.cube(), &e))
     }
 }
 
@@ -116,8 +93,8 @@ pub fn track_dirs(calib: &Path, cube: &Path, left_dir: &Path, right_dir: &Path, 
     let mut n = 0;
     while let Some(frame) = folders.next_pair()? {
         let e = session.estimator.estimate(&frame.left, &frame.right)?;
-        let rec = TrackRecord::from_estimate(session.estimator.cube(), &e);
-        writeln!(out, "{}", rec.to_json_line()).map_err(|source| MarkerCubeError::Io { path: "<output>".into(), source })?;
+        let rec = record_of(session.estimator.cube(), &e);
+        writeln!(out, "{}", to_json_line(&rec)).map_err(|source| MarkerCubeError::Io { path: "<output>".into(), source })?;
         n += 1;
     }
     Ok(n)

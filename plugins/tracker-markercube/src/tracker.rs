@@ -230,7 +230,7 @@ impl Tracker for MarkerCubeTracker {
     /// reprojection error), before the speed gate's hold and the filter.
     fn last_measurement(&self) -> Option<rpar_sdk::Measurement> {
         let e = self.last_estimate.as_ref()?;
-        Some(crate::cli::TrackRecord::from_estimate(self.estimator.cube(), e).into())
+        Some(crate::cli::record_of(self.estimator.cube(), e))
     }
 
     fn source_ended(&self) -> bool {

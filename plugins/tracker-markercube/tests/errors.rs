@@ -100,7 +100,7 @@ fn cli_reports_found_false_without_markers_and_names_missing_images() {
     write_image(&r, &blank).expect("png");
     let rec = track_pair(&calib, &cube, &l, &r).expect("track");
     assert!(!rec.found);
-    let v: serde_json::Value = serde_json::from_str(&rec.to_json_line()).expect("json");
+    let v: serde_json::Value = serde_json::from_str(&rpar_tracker_markercube::cli::to_json_line(&rec)).expect("json");
     for key in ["found", "position", "quaternion", "tip", "markers", "reprojection_px", "solve_us"] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
