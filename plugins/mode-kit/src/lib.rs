@@ -14,6 +14,8 @@
 //!   each sample seeded by the previous one, a joint step above
 //!   [`BRANCH_JUMP_RAD`] reported as a branch jump.
 //! * [`issues`]: failed checks merged into parameter ranges ([`IssueRuns`]).
+//! * [`section`]: file-edge types of task sections (mm, deg in the field
+//!   names): points, obstacles.
 //! * [`convert`]: nalgebra ↔ parry.
 
 pub mod branch;
@@ -22,6 +24,7 @@ pub mod collision;
 pub mod convert;
 pub mod issues;
 pub mod obstacle;
+pub mod section;
 
 pub use branch::{BRANCH_JUMP_RAD, BranchIk};
 pub use cfv::{Cfv, CfvError};

@@ -2,7 +2,7 @@
 //! them (`obstacles_si`), with their distance and their parry shape.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use parry3d_f64::shape::{Ball, Capsule, Cuboid, SharedShape};
+use parry3d_f64::shape::{Ball, Capsule, Cuboid, Cylinder, SharedShape};
 use serde::{Deserialize, Serialize};
 
 use crate::convert;
@@ -23,6 +23,15 @@ pub enum Obstacle {
         pose: Isometry3<f64>,
         /// Half-extents along the box axes.
         half_extents: Vector3<f64>,
+    },
+    /// A cylinder along the local z-axis of `pose`.
+    Cylinder {
+        /// Pose of the cylinder's centre.
+        pose: Isometry3<f64>,
+        /// Radius.
+        radius: f64,
+        /// Half of the height.
+        half_height: f64,
     },
     /// A capsule between two points.
     Capsule {
@@ -45,6 +54,12 @@ impl Obstacle {
                 let d = l.abs() - half_extents;
                 d.map(|v| v.max(0.0)).norm()
             }
+            Obstacle::Cylinder { pose, radius, half_height } => {
+                let l = pose.inverse_transform_point(x);
+                let radial = (l.x.hypot(l.y) - radius).max(0.0);
+                let axial = (l.z.abs() - half_height).max(0.0);
+                radial.hypot(axial)
+            }
             Obstacle::Capsule { a, b, radius } => {
                 let ab = b - a;
                 let t = if ab.norm_squared() > 0.0 { ((x - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
@@ -61,6 +76,9 @@ impl Obstacle {
             Obstacle::Cuboid { pose, half_extents } => {
                 finite(pose.translation.vector.as_slice()) && finite(pose.rotation.coords.as_slice()) && half_extents.iter().all(|h| h.is_finite() && *h > 0.0)
             }
+            Obstacle::Cylinder { pose, radius, half_height } => {
+                finite(pose.translation.vector.as_slice()) && finite(pose.rotation.coords.as_slice()) && [*radius, *half_height].iter().all(|v| v.is_finite() && *v > 0.0)
+            }
             Obstacle::Capsule { a, b, radius } => finite(a.coords.as_slice()) && finite(b.coords.as_slice()) && *radius > 0.0 && radius.is_finite(),
         }
     }
@@ -71,6 +89,11 @@ impl Obstacle {
         match self {
             Obstacle::Sphere { centre, radius } => (SharedShape::new(Ball::new(*radius)), Isometry3::translation(centre.x, centre.y, centre.z)),
             Obstacle::Cuboid { pose, half_extents } => (SharedShape::new(Cuboid::new(convert::vec3(half_extents))), *pose),
+            Obstacle::Cylinder { pose, radius, half_height } => {
+                // parry's cylinders are along y.
+                let z_to_y = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+                (SharedShape::new(Cylinder::new(*half_height, *radius)), pose * Isometry3::from_parts(Translation3::identity(), z_to_y))
+            }
             Obstacle::Capsule { a, b, radius } => {
                 // A capsule along z of half-height |ab|/2, rotated onto ab, at the midpoint.
                 let ab = b - a;
@@ -99,6 +122,11 @@ mod tests {
             },
             Obstacle::Capsule { a: Point3::new(-0.2, 0.0, 0.1), b: Point3::new(0.1, 0.3, 0.4), radius: 0.03 },
             Obstacle::Capsule { a: Point3::new(0.0, 0.0, 0.5), b: Point3::new(0.0, 0.0, 0.1), radius: 0.03 },
+            Obstacle::Cylinder {
+                pose: Isometry3::from_parts(Translation3::new(0.2, 0.1, 0.3), UnitQuaternion::from_euler_angles(0.5, 0.2, -0.4)),
+                radius: 0.06,
+                half_height: 0.09,
+            },
         ];
         for o in &obstacles {
             assert!(o.is_valid());

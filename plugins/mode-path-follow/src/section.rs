@@ -92,6 +92,10 @@ pub struct PathFollowSection {
     /// Obstacles (SI).
     #[serde(default)]
     pub obstacles_si: Vec<Obstacle>,
+    /// More obstacles as pick-and-place writes them (mm, deg; after `obstacles_si`
+    /// in the obstacle numbering).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles_mm: Vec<rpar_mode_kit::section::ObstacleMm>,
     /// How the synthetic recording was generated (generator, seed, noise).
     #[serde(default)]
     pub generator: String,
@@ -155,6 +159,12 @@ impl PathFollowSection {
         if self.trace_mm.len() < 4 {
             return Err(field_error("trace_mm", format!("{} samples: a trace needs at least 4", self.trace_mm.len())));
         }
+        if let Some(i) = self.obstacles_si.iter().position(|o| !o.is_valid()) {
+            return Err(field_error(&format!("obstacles_si[{i}]"), "sizes must be positive and every value finite".into()));
+        }
+        if let Some(i) = self.obstacles_mm.iter().position(|o| !o.to_obstacle().is_valid()) {
+            return Err(field_error(&format!("obstacles_mm[{i}]"), "sizes must be positive and every value finite".into()));
+        }
         Ok(())
     }
 
@@ -165,7 +175,7 @@ impl PathFollowSection {
             n_s: self.n_s,
             alpha: self.alpha_deg.to_radians(),
             sweep: SweepModel { tool_radius: self.tool_radius_mm * 1e-3, ..SweepModel::default() },
-            obstacles: self.obstacles_si.clone(),
+            obstacles: self.obstacles_si.iter().cloned().chain(self.obstacles_mm.iter().map(|o| o.to_obstacle())).collect(),
             ik_seed: self.ik_seed_deg.iter().map(|d| d.to_radians()).collect(),
             ..Settings::default()
         }

@@ -110,3 +110,27 @@ fn a_link_self_collision_is_an_issue() {
         assert!(link_b > link_a + 1, "adjacent links are never checked: {link_a}–{link_b}");
     }
 }
+
+/// An obstacle written as pick-and-place writes it (mm, deg), through the
+/// toolkit's shared section type: the same link check sees it.
+#[test]
+fn obstacles_in_mm_are_read_and_checked_like_the_si_ones() {
+    use rpar_mode_kit::section::{ObstacleMm, ObstacleShape};
+    let robot = scorbot();
+    let ctx = ModeContext { robot: Some(&robot), interpolator: Some(&INTERP) };
+    let (clean, _) = replay(&case2(), &ctx).expect("replays");
+    let base = sample(&clean, &ctx);
+    let q = base.q.as_ref().expect("reachable");
+    let fk = robot.fk(q.row(q.rows() / 2)).expect("fk");
+    let c = (fk.links[1].translation.vector + fk.links[2].translation.vector) * 0.5e3;
+    let mut task = case2();
+    task.mode_section.obstacles_mm = vec![ObstacleMm { name: "post".into(), shape: ObstacleShape::Cylinder { radius_mm: 20.0, height_mm: 40.0 }, xyz_mm: (c.x, c.y, c.z), rpy_deg: (0.0, 0.0, 0.0) }];
+    let text = ron::to_string(&task.mode_section).expect("serialise");
+    assert!(text.contains("obstacles_mm") && text.contains("radius_mm"), "{text:.300}");
+    let (mode, _) = replay(&task, &ctx).expect("the tool clears it");
+    let sampled = sample(&mode, &ctx);
+    assert!(!sampled.issues.is_empty() && sampled.issues.iter().all(|i| i.reason == IssueReason::Obstacle { index: 0 }), "{:?}", sampled.issues);
+    task.mode_section.obstacles_mm[0].shape = ObstacleShape::Sphere { radius_mm: -1.0 };
+    let err = task.mode_section.validate(Some(5)).expect_err("a negative size is refused");
+    assert_eq!(err.field.as_deref(), Some("obstacles_mm[0]"), "{err}");
+}
