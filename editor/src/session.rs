@@ -296,16 +296,26 @@ fn build_plan_job(world: &World) -> Option<PlanJob> {
 pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: bool, simulate: bool) -> Result<PlanOutcome, String> {
     let t0 = Instant::now();
     let replan = context.replan(mode, simulate).map_err(|e| e.to_string())?;
-    let mut rungs = Vec::new();
+    // A halt: what the §4.5.3 loop would do, offered to the user (never applied silently).
+    let needs_tuning = matches!(&replan.plan, Some((_, _, Some(sim))) if sim.halt.is_some() && context.task.sim.tuning.enabled);
+    // One prepared path for the ladder and the loop.
+    let mut prepared = replan
+        .plan
+        .as_ref()
+        .filter(|_| ladder || needs_tuning)
+        .map(|(jp, _, _)| context.optimizer.prepare(&*context.robot, jp, context.robot.limits()));
+    let rungs = match prepared.as_mut() {
+        Some(Ok(p)) if ladder => KAPPA_TAU_LADDER.iter().zip(context.ladder(&mut **p, &KAPPA_TAU_LADDER)).map(|(&k, r)| (k, r.map_err(|e| e.to_string()))).collect(),
+        Some(Err(e)) if ladder => KAPPA_TAU_LADDER.iter().map(|&k| (k, Err(e.to_string()))).collect(),
+        _ => Vec::new(),
+    };
+    let tuning = match prepared.as_mut() {
+        Some(Ok(p)) if needs_tuning => context.tune_prepared(&mut **p).ok().map(Arc::new),
+        _ => None,
+    };
+    drop(prepared);
     let summary = match &replan.plan {
-        Some((jp, traj, sim)) => {
-            if ladder {
-                // One prepared path for the whole ladder.
-                rungs = match context.optimizer.prepare(&*context.robot, jp, context.robot.limits()) {
-                    Ok(mut prepared) => KAPPA_TAU_LADDER.iter().zip(context.ladder(&mut *prepared, &KAPPA_TAU_LADDER)).map(|(&k, r)| (k, r.map_err(|e| e.to_string()))).collect(),
-                    Err(e) => KAPPA_TAU_LADDER.iter().map(|&k| (k, Err(e.to_string()))).collect(),
-                };
-            }
+        Some((_, traj, sim)) => {
             let bound = traj
                 .lower_bound
                 .filter(|lb| *lb > 0.0)
@@ -322,11 +332,6 @@ pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: b
             Some(i) => format!("path check failed ({} issues): {}", replan.samples.issues.len(), reason_text(&i.reason)),
             None => "no joint path (IK failed)".to_owned(),
         },
-    };
-    // A halt: what the §4.5.3 loop would do, offered to the user (never applied silently).
-    let tuning = match &replan.plan {
-        Some((jp, _, Some(sim))) if sim.halt.is_some() && context.task.sim.tuning.enabled => context.tune(jp).ok().map(Arc::new),
-        _ => None,
     };
     let duration = replan.plan.as_ref().map(|(_, t, _)| t.duration);
     Ok(PlanOutcome { summary, duration, replan: Some(Arc::new(replan)), ladder: rungs, compute_ms: t0.elapsed().as_secs_f64() * 1e3, tuning })

@@ -33,7 +33,7 @@ pub struct FitOptions {
 /// ```
 /// use rpar_sdk::prelude::*;
 /// use rpar_sdk::InterpError;
-/// use nalgebra::{Point3, UnitQuaternion, Vector3};
+/// use nalgebra::{Point3, Vector3};
 ///
 /// struct Polyline(Vec<Point3<f64>>);
 /// impl GeometricPath for Polyline {
@@ -96,23 +96,36 @@ pub trait Interpolator: Send + Sync {
     /// (e.g. the EE angle β(a) along a curve, eq. 5.6), with this
     /// interpolator's scheme. Default: piecewise linear.
     fn fit_scalar(&self, params: &[f64], values: &[f64]) -> Result<Box<dyn ScalarProfile>, InterpError> {
-        validate_keys(params, values.len(), "linear scalar profile")?;
-        if let Some(index) = values.iter().position(|v| !v.is_finite()) {
-            return Err(InterpError::NotFinite { index });
-        }
-        Ok(Box::new(LinearScalar { params: params.to_vec(), values: values.to_vec() }))
+        linear_scalar(params, values)
     }
 
     /// A rotation profile through unit-quaternion `keys` at strictly
     /// increasing `params` (the EE orientation along a path, §5.3.4.2 for a
     /// full wrist). Default: piecewise geodesic (slerp) between the keys.
     fn fit_rotations(&self, params: &[f64], keys: &[UnitQuaternion<f64>]) -> Result<Box<dyn RotationProfile>, InterpError> {
-        validate_keys(params, keys.len(), "piecewise slerp")?;
-        if let Some(index) = keys.iter().position(|k| !k.coords.iter().all(|c| c.is_finite())) {
-            return Err(InterpError::NotFinite { index });
-        }
-        Ok(Box::new(PiecewiseSlerp { params: params.to_vec(), keys: keys.to_vec() }))
+        piecewise_slerp(params, keys)
     }
+}
+
+/// The piecewise-linear scalar profile through `values` at strictly
+/// increasing `params` (the default of [`Interpolator::fit_scalar`]).
+pub fn linear_scalar(params: &[f64], values: &[f64]) -> Result<Box<dyn ScalarProfile>, InterpError> {
+    validate_keys(params, values.len(), "linear scalar profile")?;
+    if let Some(index) = values.iter().position(|v| !v.is_finite()) {
+        return Err(InterpError::NotFinite { index });
+    }
+    Ok(Box::new(LinearScalar { params: params.to_vec(), values: values.to_vec() }))
+}
+
+/// The piecewise geodesic (slerp) rotation profile through unit-quaternion
+/// `keys` at strictly increasing `params`, the shorter arc between
+/// neighbours (the default of [`Interpolator::fit_rotations`]).
+pub fn piecewise_slerp(params: &[f64], keys: &[UnitQuaternion<f64>]) -> Result<Box<dyn RotationProfile>, InterpError> {
+    validate_keys(params, keys.len(), "piecewise slerp")?;
+    if let Some(index) = keys.iter().position(|k| !k.coords.iter().all(|c| c.is_finite())) {
+        return Err(InterpError::NotFinite { index });
+    }
+    Ok(Box::new(PiecewiseSlerp { params: params.to_vec(), keys: keys.to_vec() }))
 }
 
 /// A fitted traced curve with the figures of the fit (see

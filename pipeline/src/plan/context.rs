@@ -83,12 +83,6 @@ impl PlanContext {
         Ok(Replan { path, samples, stamps, points: req.points, plan })
     }
 
-    /// The trajectory of `jp` at `kappa_tau` (κ_v of the task).
-    pub fn optimize(&self, jp: &JointPath, kappa_tau: f64) -> Result<Trajectory, PlanFailure> {
-        let params = OptimizerParams { kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
-        self.optimizer.optimize(&*self.robot, jp, self.robot.limits(), &params).map_err(|e| stage("optimise")(&format!("κ_τ = {kappa_tau}: {e}")))
-    }
-
     /// The simulation settings of the task (gains: the task's, else the
     /// robot's suggestion, else [`crate::simulate::FALLBACK_GAINS`]).
     pub fn sim_config(&self) -> SimConfig {
@@ -145,7 +139,7 @@ impl PlanContext {
     }
 }
 
-pub(crate) fn chord_stamps(points: &[nalgebra::Point3<f64>]) -> Vec<f64> {
+fn chord_stamps(points: &[nalgebra::Point3<f64>]) -> Vec<f64> {
     let mut t = vec![0.0];
     for w in points.windows(2) {
         let last = t.last().copied().unwrap_or(0.0);

@@ -190,13 +190,13 @@ impl Planner {
     }
 }
 
-pub(crate) fn config(map: &std::collections::BTreeMap<String, String>) -> ProviderConfig {
+fn config(map: &std::collections::BTreeMap<String, String>) -> ProviderConfig {
     ProviderConfig { options: map.clone() }
 }
 
 /// Lays `overrides` over the task's provider choices (see
 /// [`Planner::from_task_str_with`]).
-pub(crate) fn apply_overrides(t: &mut TaskFile, overrides: &Selection, registry: &Registry) {
+fn apply_overrides(t: &mut TaskFile, overrides: &Selection, registry: &Registry) {
     use rpar_sdk::ProviderKind as K;
     let default = |k| registry.default_id(k).map(|i| i.to_string()).unwrap_or_default();
     for (kind, sel) in &overrides.providers {

@@ -79,7 +79,8 @@ impl RparPlugin for InterpSplinePlugin {
                 env!("CARGO_PKG_NAME"),
                 env!("CARGO_PKG_VERSION"),
                 scheme.description(),
-            )?;
+            )?
+            .with_options(&["stamps"]);
             registry.register::<InterpolatorKind>(
                 info,
                 move |cfg: &ProviderConfig| -> Result<Box<dyn Interpolator>, ProviderError> {

@@ -1,9 +1,9 @@
 //! Rotation interpolation along a path (§5.3.4.2 for a full wrist): the
 //! [`SphericalCubic`], a C¹ cubic Bézier curve on the unit quaternions
 //! (Shoemake's construction, evaluated by de Casteljau's algorithm with
-//! slerp), with Bessel tangents for unevenly spaced keys, and the
-//! [`PiecewiseSlerp`] of the linear scheme. Keys are sign-aligned first (q
-//! and −q are the same rotation), so every segment takes the shorter arc.
+//! slerp), with Bessel tangents for unevenly spaced keys (the linear scheme
+//! uses the SDK's piecewise slerp). Keys are sign-aligned first (q and −q
+//! are the same rotation), so every segment takes the shorter arc.
 //! The 5-DOF β(a) profile and the ruled surface (eq. 5.6–5.7) are path
 //! following's, on any interpolator's scalar profile
 //! ([`Interpolator::fit_scalar`](rpar_sdk::Interpolator::fit_scalar)).
@@ -146,40 +146,5 @@ impl SphericalCubic {
             return Vector3::zeros();
         }
         (self.eval(a).inverse() * self.eval(b)).scaled_axis() / (b - a)
-    }
-}
-
-/// Piecewise geodesic interpolation of unit-quaternion keys: slerp within
-/// each interval (C⁰; the rotation profile of the linear scheme).
-#[derive(Clone, Debug, PartialEq)]
-pub struct PiecewiseSlerp {
-    params: Vec<f64>,
-    keys: Vec<UnitQuaternion<f64>>,
-}
-
-impl PiecewiseSlerp {
-    /// Fits through `keys` at strictly increasing `params` (at least two).
-    pub fn fit(params: &[f64], keys: &[UnitQuaternion<f64>]) -> Result<Self, InterpError> {
-        let dummy = vec![0.0; keys.len()];
-        stamps::validate_params(params, &dummy, "piecewise slerp", 2)?;
-        if let Some(index) = keys.iter().position(|k| !k.coords.iter().all(|c| c.is_finite())) {
-            return Err(InterpError::NotFinite { index });
-        }
-        Ok(Self { params: params.to_vec(), keys: keys.to_vec() })
-    }
-
-    /// The rotation at `s`, clamped to the parameter range.
-    pub fn eval(&self, s: f64) -> UnitQuaternion<f64> {
-        let n = self.keys.len();
-        let s = if s.is_nan() { self.params[0] } else { s.clamp(self.params[0], self.params[n - 1]) };
-        let i = self.params.partition_point(|&t| t <= s).saturating_sub(1).min(n - 2);
-        let u = (s - self.params[i]) / (self.params[i + 1] - self.params[i]);
-        slerp(&self.keys[i], &self.keys[i + 1], u)
-    }
-}
-
-impl rpar_sdk::RotationProfile for PiecewiseSlerp {
-    fn rotation(&self, t: f64) -> UnitQuaternion<f64> {
-        self.eval(t)
     }
 }

@@ -184,7 +184,7 @@ impl Interpolator for SplineInterpolator {
         let ends = match self.scheme {
             InterpScheme::ClampedCubic => RotationEnds::Zero,
             InterpScheme::NaturalCubic => RotationEnds::Free,
-            InterpScheme::Linear => return Ok(Box::new(crate::orientation::PiecewiseSlerp::fit(params, keys)?)),
+            InterpScheme::Linear => return rpar_sdk::interp::piecewise_slerp(params, keys),
         };
         Ok(Box::new(SphericalCubic::fit(params, keys, ends)?))
     }

@@ -55,7 +55,8 @@ impl RparPlugin for PickPlacePlugin {
             env!("CARGO_PKG_NAME"),
             env!("CARGO_PKG_VERSION"),
             "pick-and-place (ch. 4): CFV, control points, bounding-cylinder and collision checks",
-        )?;
+        )?
+        .with_options(&["allow_modification"]);
         registry.register::<ModeKind>(info, |cfg: &ProviderConfig| -> Result<Box<dyn InteractionMode>, ProviderError> {
             let mut m = PickPlaceMode::new();
             match cfg.get("allow_modification") {

@@ -52,7 +52,8 @@ impl RparPlugin for TrackerVirtualPlugin {
             env!("CARGO_PKG_NAME"),
             env!("CARGO_PKG_VERSION"),
             "virtual probe driven by mouse/keyboard events or a replayed pose log (no camera needed)",
-        )?;
+        )?
+        .with_options(&["replay", "loop", "start"]);
         registry.register::<TrackerKind>(info, |cfg: &ProviderConfig| -> Result<Box<dyn Tracker>, ProviderError> {
             create(cfg).map_err(|message| ProviderError { id: PROVIDER_ID.into(), message })
         })
