@@ -30,14 +30,55 @@ impl std::fmt::Display for Constraint {
     }
 }
 
+/// A dynamically loaded plugin failed inside a call: it panicked (the panic
+/// was caught at the boundary), answered with data the host could not read,
+/// or returned values the host rejected (NaN, out of the limits it was
+/// given). The provider is still loaded; the session goes on.
+#[derive(Debug, Error, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[error("plugin provider {provider} failed in {call}: {message}")]
+pub struct PluginFault {
+    /// The provider id (`optimizer/…`), or the plugin file when unknown.
+    pub provider: String,
+    /// The call that failed (`optimize`, `fk`, …).
+    pub call: String,
+    /// What happened.
+    pub message: String,
+}
+
+/// A `&'static str` field of an error. The alias keeps serde from
+/// borrowing it from the input (it is interned instead, see [`interned`]).
+type StaticStr = &'static str;
+
+/// `&'static str` fields of errors that crossed the plugin ABI: the text is
+/// interned (each distinct string is kept once for the process' lifetime).
+fn interned<'de, D: serde::Deserializer<'de>>(d: D) -> Result<&'static str, D::Error> {
+    let text = <String as serde::Deserialize>::deserialize(d)?;
+    Ok(intern(&text))
+}
+
+/// Interns `text`: the same `&'static str` for equal strings.
+pub fn intern(text: &str) -> &'static str {
+    use std::collections::BTreeSet;
+    use std::sync::{Mutex, OnceLock};
+    static TABLE: OnceLock<Mutex<BTreeSet<&'static str>>> = OnceLock::new();
+    let mut table = TABLE.get_or_init(Default::default).lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(known) = table.get(text) {
+        return known;
+    }
+    let leaked: &'static str = Box::leak(text.to_owned().into_boxed_str());
+    table.insert(leaked);
+    leaked
+}
+
 /// Errors of a [`RobotModel`](crate::RobotModel) evaluation.
-#[derive(Debug, Error, Clone, PartialEq)]
+#[derive(Debug, Error, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum RobotError {
     /// A joint-space argument has the wrong length.
     #[error("{what} has {got} entries, the robot has {expected} joints")]
     DofMismatch {
         /// Which argument (`q`, `qd`, …).
-        what: &'static str,
+        #[serde(deserialize_with = "interned")]
+        what: StaticStr,
         /// The robot's number of joints.
         expected: usize,
         /// The argument's length.
@@ -47,7 +88,8 @@ pub enum RobotError {
     #[error("{what}[{index}] is not finite ({value})")]
     NotFinite {
         /// Which argument.
-        what: &'static str,
+        #[serde(deserialize_with = "interned")]
+        what: StaticStr,
         /// Index of the offending entry.
         index: usize,
         /// The value.
@@ -58,7 +100,7 @@ pub enum RobotError {
     SingularMassMatrix,
     /// The model does not provide this capability.
     #[error("robot model does not support {0}")]
-    Unsupported(&'static str),
+    Unsupported(#[serde(deserialize_with = "interned")] StaticStr),
     /// An edited parameter is invalid (see [`RobotModel::with_parameters`](crate::RobotModel::with_parameters)).
     #[error("{}{field}: {reason}", .link.map(|l| format!("link {}: ", l + 1)).unwrap_or_default())]
     InvalidParameter {
@@ -77,10 +119,13 @@ pub enum RobotError {
         /// What went wrong.
         message: String,
     },
+    /// A dynamically loaded plugin failed inside the call.
+    #[error(transparent)]
+    Plugin(#[from] PluginFault),
 }
 
 /// Errors of inverse kinematics.
-#[derive(Debug, Error, Clone, PartialEq)]
+#[derive(Debug, Error, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum IkError {
     /// The target is outside the workspace.
     #[error("pose is out of reach: {distance_m:.4} m from the workspace boundary")]
@@ -118,13 +163,14 @@ pub enum IkError {
 }
 
 /// Errors of an [`Interpolator`](crate::Interpolator).
-#[derive(Debug, Error, Clone, PartialEq)]
+#[derive(Debug, Error, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum InterpError {
     /// Too few control points for the scheme.
     #[error("{scheme} needs at least {needed} control points, got {got}")]
     TooFewPoints {
         /// Scheme id.
-        scheme: &'static str,
+        #[serde(deserialize_with = "interned")]
+        scheme: StaticStr,
         /// Minimum number of points.
         needed: usize,
         /// Points given.
@@ -144,7 +190,7 @@ pub enum InterpError {
     },
     /// The scheme does not provide this capability.
     #[error("interpolator does not support {0}")]
-    Unsupported(&'static str),
+    Unsupported(#[serde(deserialize_with = "interned")] StaticStr),
     /// Key parameters and key values differ in number.
     #[error("{params} key parameters for {values} key values")]
     LengthMismatch {
@@ -153,10 +199,13 @@ pub enum InterpError {
         /// Number of values.
         values: usize,
     },
+    /// A dynamically loaded plugin failed inside the call.
+    #[error(transparent)]
+    Plugin(#[from] PluginFault),
 }
 
 /// Errors of an [`Optimizer`](crate::Optimizer): the plan cannot be made, and why.
-#[derive(Debug, Error, Clone, PartialEq)]
+#[derive(Debug, Error, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum PlanError {
     /// A constraint cannot be met on some segments whatever the timing.
     #[error(
@@ -181,11 +230,13 @@ pub enum PlanError {
     #[error("invalid parameter {name} = {value}: {reason}")]
     InvalidParameter {
         /// Parameter name.
-        name: &'static str,
+        #[serde(deserialize_with = "interned")]
+        name: StaticStr,
         /// Its value.
         value: f64,
         /// What is required.
-        reason: &'static str,
+        #[serde(deserialize_with = "interned")]
+        reason: StaticStr,
     },
     /// The solver stopped without meeting its tolerance.
     #[error("solver did not converge after {iterations} iterations (gradient norm {residual:.3e})")]
@@ -198,10 +249,13 @@ pub enum PlanError {
     /// The robot model failed to evaluate.
     #[error(transparent)]
     Robot(#[from] RobotError),
+    /// A dynamically loaded plugin failed inside the call.
+    #[error(transparent)]
+    Plugin(#[from] PluginFault),
 }
 
 /// Errors of a [`Tracker`](crate::Tracker).
-#[derive(Debug, Error, Clone, PartialEq)]
+#[derive(Debug, Error, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum TrackerError {
     /// The image or pose source failed (camera gone, file missing, …).
     #[error("tracker source failed: {0}")]
@@ -209,10 +263,13 @@ pub enum TrackerError {
     /// The tracker configuration (calibration, cube model) is invalid.
     #[error("tracker configuration invalid: {0}")]
     Config(String),
+    /// A dynamically loaded plugin failed inside the call.
+    #[error(transparent)]
+    Plugin(#[from] PluginFault),
 }
 
 /// Errors of an [`InteractionMode`](crate::InteractionMode) reacting to an event.
-#[derive(Debug, Error, Clone, PartialEq)]
+#[derive(Debug, Error, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum ModeError {
     /// The action is not allowed in the current workflow step.
     #[error("action {action} is not allowed in step {step}")]
@@ -239,6 +296,9 @@ pub enum ModeError {
     /// Interpolation failed.
     #[error(transparent)]
     Interp(#[from] InterpError),
+    /// A dynamically loaded plugin failed inside the call.
+    #[error(transparent)]
+    Plugin(#[from] PluginFault),
 }
 
 /// Errors of an [`Exporter`](crate::Exporter).
@@ -264,10 +324,13 @@ pub enum ExportError {
     /// Writing failed.
     #[error("write failed: {0}")]
     Io(#[from] std::io::Error),
+    /// A dynamically loaded plugin failed inside the call.
+    #[error(transparent)]
+    Plugin(#[from] PluginFault),
 }
 
 /// A provider could not be created from its configuration.
-#[derive(Debug, Error, Clone, PartialEq)]
+#[derive(Debug, Error, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[error("{id}: {message}")]
 pub struct ProviderError {
     /// Id of the provider that failed.
@@ -325,6 +388,15 @@ pub enum RegistryError {
         host_sdk: String,
         /// The compatibility rule that failed.
         rule: &'static str,
+    },
+    /// A plugin library could not be loaded (the message names the file
+    /// and says why); every other provider still works.
+    #[error("{reason}")]
+    Load {
+        /// The library file.
+        file: std::path::PathBuf,
+        /// What is wrong, starting with the file.
+        reason: String,
     },
     /// The provider's factory failed.
     #[error(transparent)]

@@ -23,6 +23,7 @@
 // `!(x > 0.0)` is used on purpose: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod abi;
 pub mod control;
 pub mod error;
 pub mod export;
@@ -43,7 +44,7 @@ pub mod tracker;
 pub mod trajectory;
 
 pub use error::{
-    Constraint,
+    Constraint, PluginFault,
     ExportError, IkError, InterpError, ModeError, PlanError, ProviderError, RegistryError,
     RobotError, TrackerError,
 };

@@ -144,7 +144,7 @@ pub struct LinkGeometry {
 /// `τ = m·a + c·b + g + v·√b` where
 /// `m = M(q) q'`, `c = M(q) q'' + C(q, q') q'`, `g = F_c sgn(q') + G(q)`, and
 /// `v = F_v q'` (viscous friction; zero when the model has none).
-#[derive(Clone, Debug, PartialEq, Default)]
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct PathDynamics {
     /// m(s).
     pub m: JointVector,
