@@ -156,3 +156,5 @@ pub struct Descriptor {
 
 // SAFETY: a descriptor is immutable static data plus function pointers.
 unsafe impl Sync for Descriptor {}
+// SAFETY: as above; a descriptor's pointers refer to static data.
+unsafe impl Send for Descriptor {}
