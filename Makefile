@@ -7,7 +7,7 @@ export CARGO_TARGET_DIR
 CARGO ?= cargo
 XVFB := xvfb-run -a -s "-screen 0 1280x1024x24"
 
-.PHONY: deps build run test test-fast clippy doc fmt screenshot fuzz
+.PHONY: deps build run test test-fast samples clippy doc fmt screenshot fuzz
 
 deps:
 	@./scripts/install-deps.sh
@@ -21,9 +21,15 @@ build: deps
 run: build
 	$(CARGO_TARGET_DIR)/debug/rpar edit
 
+# The sample third-party plugins (tests/third-party): their own workspace,
+# built as cdylibs into the shared target directory, where the editor's
+# tests load them.
+samples:
+	$(CARGO) build --manifest-path tests/third-party/Cargo.toml
+
 # The whole suite, the screenshot test included: under Xvfb (software
 # Vulkan), since the test machine has no display.
-test: deps
+test: deps samples
 	$(XVFB) env RPAR_REQUIRE_DISPLAY=1 $(CARGO) test --workspace
 
 # Bevy-free crates only: seconds, not minutes.

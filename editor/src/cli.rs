@@ -15,6 +15,25 @@ pub struct Cli {
     /// What to do; `edit` when omitted.
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// Load a plugin library (repeatable), besides those found in
+    /// $RPAR_PLUGIN_PATH and ~/.local/share/rpar/plugins.
+    #[arg(long = "plugin", value_name = "FILE", global = true)]
+    pub plugins: Vec<PathBuf>,
+}
+
+/// A plugin library loaded at run time, for `rpar plugins`.
+#[derive(Serialize, Debug, Clone)]
+pub struct LibraryListing {
+    /// The file.
+    pub path: PathBuf,
+    /// The plugin's name.
+    pub plugin: String,
+    /// Its version.
+    pub version: String,
+    /// Its providers.
+    pub providers: Vec<String>,
+    /// Time to open, check and register it (ms).
+    pub load_ms: f64,
 }
 
 /// Subcommands.
@@ -167,13 +186,20 @@ struct PluginListing<'a> {
     rpar_version: &'a str,
     sdk_version: &'a str,
     kinds: Vec<KindListing<'a>>,
+    libraries: &'a [LibraryListing],
     load_errors: Vec<String>,
 }
 
 /// Writes the `rpar plugins` listing: every kind, empty ones shown as such,
 /// the default of each kind marked `*`, then any load errors.
 pub fn write_plugin_listing(registry: &Registry, json: bool, out: &mut dyn Write) -> io::Result<()> {
+    write_plugin_listing_with(registry, &[], json, out)
+}
+
+/// [`write_plugin_listing`] with the plugin libraries loaded at run time.
+pub fn write_plugin_listing_with(registry: &Registry, libraries: &[LibraryListing], json: bool, out: &mut dyn Write) -> io::Result<()> {
     let listing = PluginListing {
+        libraries,
         rpar_version: env!("CARGO_PKG_VERSION"),
         sdk_version: SDK_VERSION,
         kinds: ProviderKind::ALL
@@ -212,6 +238,9 @@ pub fn write_plugin_listing(registry: &Registry, json: bool, out: &mut dyn Write
                 p.description
             )?;
         }
+    }
+    for l in listing.libraries {
+        writeln!(out, "library {} ({} {}): {} provider(s), loaded in {:.2} ms", l.path.display(), l.plugin, l.version, l.providers.len(), l.load_ms)?;
     }
     if !listing.load_errors.is_empty() {
         writeln!(out, "load errors:")?;

@@ -58,11 +58,17 @@ pub fn headless_session_app(task: &Path, autosave_dir: &Path) -> Result<(App, Sc
 /// [`headless_session_app`] with more plugins registered after the
 /// built-ins (e.g. a third party's); the task names its providers by id.
 pub fn headless_session_app_with(task: &Path, autosave_dir: &Path, plugins: &[&dyn RparPlugin]) -> Result<(App, ScriptedProbe), RegistryError> {
-    let probe = ScriptedProbe::default();
     let mut registry = crate::builtins::builtin_registry(&crate::assets::assets_root());
     for p in plugins {
         registry.add_plugin(*p)?;
     }
+    headless_session_app_on(registry, task, autosave_dir)
+}
+
+/// [`headless_session_app`] on a registry the caller assembled (e.g. with
+/// plugin libraries loaded at run time); [`ScriptedProbe`] is added to it.
+pub fn headless_session_app_on(mut registry: Registry, task: &Path, autosave_dir: &Path) -> Result<(App, ScriptedProbe), RegistryError> {
+    let probe = ScriptedProbe::default();
     let shared = probe.clone();
     registry.register::<TrackerKind>(ProviderInfo::builtin(SCRIPTED_PROBE_ID, "rpar-editor", env!("CARGO_PKG_VERSION"), "a probe moved by the caller")?, move |_: &ProviderConfig| {
         Ok(Box::new(shared.clone()) as Box<dyn Tracker>)

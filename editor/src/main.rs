@@ -6,13 +6,26 @@ use std::sync::Arc;
 use clap::Parser;
 use rpar_editor::assets::assets_root;
 use rpar_editor::builtins::builtin_registry;
-use rpar_editor::cli::{Cli, Command, EditArgs, edit_selection, edit_task, write_plugin_listing};
+use rpar_editor::cli::{Cli, Command, EditArgs, LibraryListing, edit_selection, edit_task, write_plugin_listing_with};
 use rpar_editor::edit::{self, EditOptions};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let assets = assets_root();
-    let registry = builtin_registry(&assets);
+    #[allow(unused_mut)] // without dynamic plugins nothing is added
+    let mut registry = builtin_registry(&assets);
+    #[cfg(feature = "dynamic-plugins")]
+    let libraries: Vec<LibraryListing> = rpar_sdk::abi::host::load_plugins(&mut registry, &cli.plugins)
+        .into_iter()
+        .map(|l| LibraryListing { path: l.path, plugin: l.plugin, version: l.version, providers: l.providers, load_ms: l.load_time.as_secs_f64() * 1e3 })
+        .collect();
+    #[cfg(not(feature = "dynamic-plugins"))]
+    let libraries: Vec<LibraryListing> = {
+        if !cli.plugins.is_empty() {
+            eprintln!("rpar: this build has no dynamic plugin support; --plugin is ignored");
+        }
+        Vec::new()
+    };
     // No subcommand means `rpar edit` with its defaults.
     let command = match cli.command {
         Some(c) => c,
@@ -24,7 +37,7 @@ fn main() -> ExitCode {
     match command {
         Command::Plugins(args) => {
             let mut out = std::io::stdout().lock();
-            match write_plugin_listing(&registry, args.json, &mut out) {
+            match write_plugin_listing_with(&registry, &libraries, args.json, &mut out) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("rpar plugins: {e}");
