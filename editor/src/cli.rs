@@ -56,6 +56,8 @@ pub enum Command {
     Calibrate(crate::cmd_track::CalibrateArgs),
     /// Write a trajectory as a controller program (acl, csv, json, urscript, krl, rapid).
     Export(crate::cmd_plan::ExportArgs),
+    /// Create a plugin crate (robot, optimizer, interp, mode or tracker) that builds as it is.
+    NewPlugin(crate::cmd_new_plugin::NewPluginArgs),
 }
 
 /// Options of `rpar edit`.

@@ -13,6 +13,7 @@ pub mod builtins;
 pub mod cfv_surface;
 pub mod cli;
 pub mod cues;
+pub mod cmd_new_plugin;
 pub mod cmd_plan;
 pub mod cmd_robot;
 pub mod cmd_topp;

@@ -49,6 +49,7 @@ fn main() -> ExitCode {
         Command::Topp(args) => report("rpar topp", rpar_editor::cmd_topp::run(&args, &registry)),
         Command::Plan(args) => report("rpar plan", rpar_editor::cmd_plan::run_plan_command(&args, &registry)),
         Command::Export(args) => report("rpar export", rpar_editor::cmd_plan::run_export_command(&args, &registry)),
+        Command::NewPlugin(args) => report("rpar new-plugin", rpar_editor::cmd_new_plugin::run(&args)),
         Command::Track(args) => report("rpar track", rpar_editor::cmd_track::run(&args, &registry)),
         #[cfg(feature = "tracker-markercube")]
         Command::Calibrate(args) => report("rpar calibrate", rpar_editor::cmd_track::calibrate(&args)),

@@ -232,3 +232,21 @@ fn a_headless_session_survives_the_panicking_optimiser_and_reports_it() {
     assert!(again.is_err() || again.as_ref().is_ok_and(|o| o.trajectory().is_none()));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn new_plugin_writes_a_crate_and_refuses_to_overwrite() {
+    let home = scratch("new-plugin");
+    let dir = home.join("my-topp");
+    let run = rpar(&home).args(["new-plugin", "optimizer", "my-topp"]).arg(&dir).output().expect("run rpar");
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let cargo = std::fs::read_to_string(dir.join("Cargo.toml")).expect("Cargo.toml");
+    let sdk = std::fs::canonicalize(concat!(env!("CARGO_MANIFEST_DIR"), "/../sdk")).expect("sdk");
+    assert!(cargo.contains(&format!("path = {:?}", sdk.display().to_string())), "{cargo}");
+    let lib = std::fs::read_to_string(dir.join("src/lib.rs")).expect("lib.rs");
+    assert!(lib.contains("\"optimizer/my-topp\"") && lib.contains("export_plugin!(MyToppPlugin)"), "{lib}");
+    let again = rpar(&home).args(["new-plugin", "optimizer", "my-topp"]).arg(&dir).output().expect("run rpar");
+    assert_eq!(again.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("not empty"));
+    let bad = rpar(&home).args(["new-plugin", "planner", "x"]).arg(home.join("x")).output().expect("run rpar");
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown kind"));
+}
