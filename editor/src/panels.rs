@@ -151,7 +151,11 @@ fn plugin_panel(
                             .iter()
                             .map(|i| {
                                 let mark = if providers.id(kind) == Some(&i.id) { "* " } else { "  " };
-                                format!("{mark}{} {}", i.id, i.version)
+                                let origin = match &i.origin {
+                                    rpar_sdk::Origin::Dynamic { path } => format!("  [{}]", path.file_name().unwrap_or_default().to_string_lossy()),
+                                    _ => String::new(),
+                                };
+                                format!("{mark}{} {}{origin}", i.id, i.version)
                             })
                             .collect();
                         ui.label(ids.join("\n"));

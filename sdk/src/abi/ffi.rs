@@ -116,6 +116,9 @@ impl Object {
 }
 
 /// The `drop` of lent objects.
+///
+/// # Safety
+/// Always safe: it does nothing.
 pub unsafe extern "C" fn no_drop(_: *mut c_void) {}
 
 /// The part of the [`Descriptor`] that never changes layout, read and checked

@@ -195,7 +195,7 @@ fn respond<Q: DeserializeOwned>(answer: impl FnOnce(Q, &[Object]) -> Result<Answ
 
 unsafe extern "C" fn call_owned<S: Serve>(this: *mut c_void, request: Bytes, args: *const Object, n_args: usize, reply: Sink, new_object: *mut Object) -> Status {
     // SAFETY: `this` is the `Box<S::Target>` that `own` leaked, live until dropped.
-    let target: &S::Target = unsafe { &**(this as *const Box<S::Target>) };
+    let target: &S::Target = unsafe { &*(this as *const Box<S::Target>) };
     respond(|q, a| S::answer(target, q, a), request, args, n_args, &reply, new_object)
 }
 
@@ -208,7 +208,7 @@ unsafe extern "C" fn call_lent<S: Serve>(this: *mut c_void, request: Bytes, args
 unsafe extern "C" fn call_owned_mut<S: ServeMut>(this: *mut c_void, request: Bytes, args: *const Object, n_args: usize, reply: Sink, new_object: *mut Object) -> Status {
     // SAFETY: `this` is the `Box<S::Target>` that `own_mut` leaked; its proxy
     // is `!Sync`, so calls never overlap.
-    let target: &mut S::Target = unsafe { &mut **(this as *mut Box<S::Target>) };
+    let target: &mut S::Target = unsafe { &mut *(this as *mut Box<S::Target>) };
     respond(|q, a| S::answer(target, q, a), request, args, n_args, &reply, new_object)
 }
 
