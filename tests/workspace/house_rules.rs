@@ -10,11 +10,14 @@ use std::process::Command;
 use serde_json::Value;
 
 fn metadata() -> Value {
+    metadata_of(&Path::new(env!("CARGO_MANIFEST_DIR")).join(".."))
+}
+
+fn metadata_of(root: &Path) -> Value {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let out = Command::new(cargo)
         .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
-        .current_dir(&root)
+        .current_dir(root)
         .output()
         .expect("run cargo metadata");
     assert!(out.status.success(), "cargo metadata failed: {}", String::from_utf8_lossy(&out.stderr));
@@ -91,5 +94,18 @@ fn the_mode_toolkit_depends_on_the_sdk_and_parry_only() {
     assert!(other.is_empty(), "rpar-mode-kit depends on {other:?}");
     for mode in ["rpar-mode-pick-place", "rpar-mode-path-follow"] {
         assert!(deps[mode].iter().any(|d| d == "rpar-mode-kit"), "{mode} uses the toolkit");
+    }
+}
+
+/// The third-party samples and templates (a workspace of their own) are
+/// written as a third party would: against the SDK and no other rpar crate.
+#[test]
+fn third_party_samples_depend_on_the_sdk_alone() {
+    let meta = metadata_of(&Path::new(env!("CARGO_MANIFEST_DIR")).join("third-party"));
+    let deps = dependencies(&meta);
+    assert!(deps.len() >= 6, "the sample workspace lists its crates: {:?}", deps.keys());
+    for (crate_name, names) in deps {
+        let rpar: Vec<_> = names.iter().filter(|d| d.starts_with("rpar-")).collect();
+        assert_eq!(rpar, ["rpar-sdk"], "{crate_name} depends on {rpar:?}");
     }
 }
