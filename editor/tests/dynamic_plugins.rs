@@ -54,6 +54,8 @@ fn samples_load_and_broken_libraries_are_reported_not_fatal() {
     for name in ["broken_abi_version", "broken_layout"] {
         std::fs::copy(sample(name), dir.join(format!("lib{name}.so"))).expect("copy");
     }
+    // A second copy of a library given with --plugin: its provider id is taken.
+    std::fs::copy(sample("optim_trapezoid"), dir.join("libtrapezoid_copy.so")).expect("copy");
     // The user's data dir is searched too.
     let user = home.join(".local/share/rpar/plugins");
     std::fs::create_dir_all(&user).expect("dir");
@@ -78,7 +80,7 @@ fn samples_load_and_broken_libraries_are_reported_not_fatal() {
         assert!(provider(&listing, id).is_some(), "built-in {id} still listed");
     }
     let errors: Vec<String> = listing["load_errors"].as_array().expect("errors").iter().map(|e| e.as_str().unwrap_or_default().to_owned()).collect();
-    assert_eq!(errors.len(), 4, "{errors:#?}");
+    assert_eq!(errors.len(), 5, "{errors:#?}");
     let find = |file: &str, words: &[&str]| {
         assert!(errors.iter().any(|e| e.contains(file) && words.iter().all(|w| e.contains(w))), "{file} with {words:?} in {errors:#?}")
     };
@@ -86,6 +88,7 @@ fn samples_load_and_broken_libraries_are_reported_not_fatal() {
     find("libunrelated.so", &["no `rpar_plugin_entry` symbol"]);
     find("libbroken_abi_version.so", &["plugin ABI 99.0", "major versions differ"]);
     find("libbroken_layout.so", &["boundary layout"]);
+    find("libtrapezoid_copy.so", &["optimizer/trapezoid is already registered", "nothing of this library was loaded"]);
     // Load time, measured by the host from opening the file to the last provider registered.
     let libraries = listing["libraries"].as_array().expect("libraries");
     assert_eq!(libraries.len(), 3, "{libraries:#?}");
