@@ -9,7 +9,7 @@ use super::mode::ModeServer;
 use super::optimizer::OptimizerServer;
 use super::robot::RobotServer;
 use super::tracker::TrackerServer;
-use super::wire::{decode, encode, own, own_mut, panic_message};
+use super::wire::{contained_message, decode, encode, own, own_mut};
 use super::{ProviderRow, header};
 use crate::plugin::RparPlugin;
 use crate::registry::{InterpolatorKind, ModeKind, OptimizerKind, ProviderConfig, ProviderId, ProviderKind, Registry, RobotKind, TrackerKind};
@@ -120,7 +120,7 @@ fn finish<T>(outcome: std::thread::Result<Result<T, String>>, reply: &Sink, ok: 
             STATUS_WIRE
         }
         Err(payload) => {
-            reply.put(panic_message(payload.as_ref()).as_bytes());
+            reply.put(contained_message(payload).as_bytes());
             STATUS_PANIC
         }
     }
@@ -161,11 +161,8 @@ macro_rules! export_plugin {
         /// The plugin's entry symbol (see `rpar_sdk::abi`).
         #[unsafe(no_mangle)]
         pub extern "C" fn rpar_plugin_entry() -> *const $crate::abi::ffi::Descriptor {
-            let exported = ::std::panic::catch_unwind(__rpar_exported);
-            match exported {
-                Ok(e) => e.descriptor(__rpar_build, __rpar_create),
-                Err(_) => ::std::ptr::null(),
-            }
+            // Nothing may unwind out of the entry symbol.
+            ::std::panic::catch_unwind(|| __rpar_exported().descriptor(__rpar_build, __rpar_create)).unwrap_or(::std::ptr::null())
         }
     };
 }

@@ -155,8 +155,14 @@ pub struct Loaded {
     pub load_time: Duration,
 }
 
-/// Every library ever loaded: kept, never closed.
-static LIBRARIES: Mutex<Vec<libloading::Library>> = Mutex::new(Vec::new());
+/// Every library ever opened: kept, never closed.
+static LIBRARIES: Mutex<Vec<&'static libloading::Library>> = Mutex::new(Vec::new());
+
+fn keep(library: libloading::Library) -> &'static libloading::Library {
+    let kept: &'static libloading::Library = Box::leak(Box::new(library));
+    LIBRARIES.lock().unwrap_or_else(|e| e.into_inner()).push(kept);
+    kept
+}
 
 /// Reads a UTF-8 descriptor string.
 ///
@@ -175,7 +181,10 @@ pub fn load_plugin(registry: &mut Registry, path: &Path) -> Result<Loaded, LoadE
     let path = path.to_owned();
     // SAFETY: opening a library runs its initialisers; plugins are loaded
     // only from the files and folders a user configured.
-    let library = unsafe { libloading::Library::new(&path) }.map_err(|e| LoadError::NotALibrary { path: path.clone(), reason: e.to_string() })?;
+    let opened = unsafe { libloading::Library::new(&path) }.map_err(|e| LoadError::NotALibrary { path: path.clone(), reason: e.to_string() })?;
+    // Never closed, even when refused: its initialisers (and, past `entry`,
+    // its registration) may have started threads or handed out pointers.
+    let library: &'static libloading::Library = keep(opened);
     // SAFETY: the symbol's type is the ABI's entry signature; a library that
     // exports the name with another type is not an rpar plugin, and the
     // header is checked before anything else of the descriptor is read.
@@ -186,11 +195,19 @@ pub fn load_plugin(registry: &mut Registry, path: &Path) -> Result<Loaded, LoadE
     if descriptor.is_null() {
         return Err(LoadError::BadMagic { path, found: "a null pointer".into() });
     }
+    // SAFETY: the magic is the descriptor's first field; read on its own first.
+    let magic: [u8; 8] = unsafe { std::ptr::read_unaligned(descriptor as *const [u8; 8]) };
+    if magic != MAGIC {
+        return Err(LoadError::BadMagic { path, found: format!("magic {:?}", String::from_utf8_lossy(&magic)) });
+    }
     // SAFETY: the header is the descriptor's first field and its layout is fixed.
-    let header: Header = unsafe { std::ptr::read(descriptor as *const Header) };
+    let header: Header = unsafe { std::ptr::read_unaligned(descriptor as *const Header) };
     check_header(&path, &header)?;
-    // SAFETY: the header vouches for the descriptor's layout; it is static
-    // data of a library that is never unloaded.
+    if !(descriptor as usize).is_multiple_of(std::mem::align_of::<Descriptor>()) {
+        return Err(LoadError::BadMagic { path, found: "a misaligned descriptor".into() });
+    }
+    // SAFETY: the header vouches for the descriptor's layout, the pointer is
+    // aligned; it is static data of a library that is never unloaded.
     let descriptor: &'static Descriptor = unsafe { &*descriptor };
     // SAFETY: descriptor strings are static data of the library.
     let (sdk, name, version) = unsafe { (text(descriptor.sdk_version), text(descriptor.name), text(descriptor.version)) };
@@ -223,14 +240,10 @@ pub fn load_plugin(registry: &mut Registry, path: &Path) -> Result<Loaded, LoadE
     for info in infos {
         register(registry, descriptor, info).map_err(|e| LoadError::InvalidProvider { path: path.clone(), reason: e.to_string() })?;
     }
-    LIBRARIES.lock().unwrap_or_else(|e| e.into_inner()).push(library);
     Ok(Loaded { path, plugin: name, version, providers, load_time: start.elapsed() })
 }
 
 fn check_header(path: &Path, h: &Header) -> Result<(), LoadError> {
-    if h.magic != MAGIC {
-        return Err(LoadError::BadMagic { path: path.to_owned(), found: format!("magic {:?}", String::from_utf8_lossy(&h.magic)) });
-    }
     let abi = |rule| LoadError::AbiVersion {
         path: path.to_owned(),
         plugin_major: h.abi_major,

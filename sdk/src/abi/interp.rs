@@ -62,11 +62,15 @@ impl RemoteInterpolator {
         Self { remote }
     }
 
-    fn fitted<F: serde::de::DeserializeOwned>(&self, call: &str, request: InterpCall) -> Result<(F, RemotePath), InterpError> {
+    fn fitted_object<F: serde::de::DeserializeOwned>(&self, call: &str, request: InterpCall) -> Result<(F, Remote), InterpError> {
         let (result, object) = self.remote.call_with::<Result<F, InterpError>>(call, &request, &[])?;
         let figures = result?;
         let object = object.ok_or_else(|| self.remote.fault(call, "no object came back"))?;
-        Ok((figures, RemotePath::new(object)))
+        Ok((figures, object))
+    }
+
+    fn fitted<F: serde::de::DeserializeOwned>(&self, call: &str, request: InterpCall) -> Result<(F, RemotePath), InterpError> {
+        self.fitted_object(call, request).map(|(f, o)| (f, RemotePath::new(o)))
     }
 
     /// A fitted path is probed once before a host uses it: a path that
@@ -105,12 +109,12 @@ impl Interpolator for RemoteInterpolator {
     }
 
     fn fit_scalar(&self, params: &[f64], values: &[f64]) -> Result<Box<dyn ScalarProfile>, InterpError> {
-        let ((), profile) = self.fitted("fit_scalar", InterpCall::FitScalar(params.to_vec(), values.to_vec()))?;
-        Ok(Box::new(RemoteScalar(profile)))
+        let ((), profile) = self.fitted_object("fit_scalar", InterpCall::FitScalar(params.to_vec(), values.to_vec()))?;
+        Ok(Box::new(RemoteScalar::new(profile)))
     }
 
     fn fit_rotations(&self, params: &[f64], keys: &[UnitQuaternion<f64>]) -> Result<Box<dyn RotationProfile>, InterpError> {
-        let ((), profile) = self.fitted("fit_rotations", InterpCall::FitRotations(params.to_vec(), keys.to_vec()))?;
-        Ok(Box::new(RemoteRotation(profile)))
+        let ((), profile) = self.fitted_object("fit_rotations", InterpCall::FitRotations(params.to_vec(), keys.to_vec()))?;
+        Ok(Box::new(RemoteRotation::new(profile)))
     }
 }

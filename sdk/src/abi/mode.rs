@@ -66,7 +66,7 @@ impl Context {
         let (robot, interp) = (take(lent.robot)?, take(lent.interpolator)?);
         // SAFETY: the objects are lent for this call; the context is dropped before it returns.
         let robot = match robot {
-            Some(o) => Some(RemoteRobot::connect(unsafe { Remote::lent(o, "host robot".into()) }).map_err(|f| f.to_string())?),
+            Some(o) => Some(RemoteRobot::connect_lent(unsafe { Remote::lent(o, "host robot".into()) }).map_err(|f| f.to_string())?),
             None => None,
         };
         // SAFETY: as above.
@@ -167,7 +167,8 @@ impl InteractionMode for RemoteMode {
     }
 
     fn current_step(&self) -> usize {
-        self.plain::<u64>("current_step", ModeCall::CurrentStep).map(|s| s as usize).unwrap_or(0)
+        let steps = self.steps().len();
+        self.plain::<u64>("current_step", ModeCall::CurrentStep).map(|s| s as usize).ok().filter(|s| *s < steps.max(1)).unwrap_or(0)
     }
 
     fn handle(&mut self, event: &ProbeEvent, ctx: &ModeContext<'_>) -> Result<ModeResponse, ModeError> {
@@ -203,8 +204,11 @@ impl InteractionMode for RemoteMode {
     fn sample_path(&self, path: &dyn GeometricPath, s: &[f64], ctx: &ModeContext<'_>) -> Result<SampledPath, ModeError> {
         let sampled: SampledPath = self.call_in::<Result<SampledPath, ModeError>>("sample_path", |l| ModeCall::SamplePath(s.to_vec(), l), Some(path), ctx)?.0?;
         let bad = |m: String| ModeError::Plugin(self.remote.fault("sample_path", m));
-        if sampled.s.len() != s.len() || sampled.poses.len() != s.len() {
-            return Err(bad(format!("{} parameters and {} poses for {} samples", sampled.s.len(), sampled.poses.len(), s.len())));
+        if sampled.s != s || sampled.poses.len() != s.len() {
+            return Err(bad(format!("{} parameters (other than asked) or {} poses for {} samples", sampled.s.len(), sampled.poses.len(), s.len())));
+        }
+        if let Some(k) = sampled.poses.iter().position(|p| !p.iso.translation.vector.iter().chain(p.iso.rotation.coords.iter()).all(|v| v.is_finite())) {
+            return Err(bad(format!("pose {k} is not finite")));
         }
         if let Some(q) = &sampled.q {
             let dof = ctx.robot.map(|r| r.dof()).unwrap_or(q.ndof());
@@ -225,7 +229,9 @@ impl InteractionMode for RemoteMode {
 
     fn own_path(&self, ctx: &ModeContext<'_>) -> Option<ModePath> {
         match self.call_in::<Option<Vec<f64>>>("own_path", ModeCall::OwnPath, None, ctx) {
-            Ok((Some(stamps), Some(object))) => Some(ModePath { path: Box::new(RemotePath::new(object)), stamps }),
+            Ok((Some(stamps), Some(object))) if stamps.iter().all(|s| s.is_finite()) && stamps.windows(2).all(|w| w[1] > w[0]) => {
+                Some(ModePath { path: Box::new(RemotePath::new(object)), stamps })
+            }
             _ => None,
         }
     }

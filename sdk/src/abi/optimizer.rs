@@ -31,7 +31,7 @@ impl Serve for OptimizerServer {
         let OptimizerCall::Optimize(path, limits, params) = request;
         let &[robot] = args else { return Err(format!("optimize lends one robot, got {} objects", args.len())) };
         // SAFETY: the robot is lent for this call only; the proxy is dropped before it returns.
-        let robot = match RemoteRobot::connect(unsafe { Remote::lent(robot, "host robot".into()) }) {
+        let robot = match RemoteRobot::connect_lent(unsafe { Remote::lent(robot, "host robot".into()) }) {
             Ok(r) => r,
             Err(fault) => return Answer::value(&Err::<Trajectory, PlanError>(fault.into())),
         };
@@ -91,8 +91,35 @@ pub fn check_trajectory(robot: &dyn RobotModel, path: &JointPath, limits: &Limit
     }
     let t = Trajectory::time_stamps(b);
     let total = t[n];
+    if !total.is_finite() {
+        return Err("b gives an infinite duration (ṡ = 0 on a whole segment)".into());
+    }
     if (total - trajectory.duration).abs() > 1e-9 * total.max(1.0) {
         return Err(format!("duration {} s but b gives {total} s", trajectory.duration));
+    }
+    if trajectory.t.len() != n + 1 || trajectory.t.iter().zip(&t).any(|(a, b)| !((a - b).abs() <= 1e-9 * total.max(1.0))) {
+        return Err("the time stamps t are not those of b".into());
+    }
+    if !trajectory.energy.is_finite() {
+        return Err(format!("energy {}", trajectory.energy));
+    }
+    if let Some(lb) = trajectory.lower_bound
+        && !(lb.is_finite() && lb >= 0.0 && lb <= trajectory.duration * (1.0 + 1e-9))
+    {
+        return Err(format!("lower bound {lb} s for a duration of {} s", trajectory.duration));
+    }
+    let ndof = path.ndof();
+    for (what, table, rows) in [("q", &trajectory.q, n + 1), ("qd", &trajectory.qd, n + 1), ("qdd", &trajectory.qdd, n), ("tau", &trajectory.tau, n)] {
+        // Tables are optional (empty); when given they must fit the path.
+        if table.rows() == 0 {
+            continue;
+        }
+        if table.rows() != rows || table.ndof() != ndof || table.as_slice().len() != rows * ndof {
+            return Err(format!("{what} is {} × {}, expected {rows} × {ndof}", table.rows(), table.ndof()));
+        }
+        if let Some((r, j, v)) = table.first_non_finite() {
+            return Err(format!("{what}[{r}][{j}] = {v}"));
+        }
     }
     if limits.dof() != path.ndof() {
         return Err(format!("{} limits for a {}-joint path", limits.dof(), path.ndof()));

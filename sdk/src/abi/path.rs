@@ -157,7 +157,14 @@ impl Serve for RotationServer {
 }
 
 /// A scalar profile on the other side.
-pub struct RemoteScalar(pub RemotePath);
+pub struct RemoteScalar(RemotePath);
+
+impl RemoteScalar {
+    /// Wraps a scalar-profile object.
+    pub fn new(remote: Remote) -> Self {
+        Self(RemotePath::new(remote))
+    }
+}
 
 impl ScalarProfile for RemoteScalar {
     fn value(&self, t: f64) -> f64 {
@@ -169,15 +176,22 @@ impl ScalarProfile for RemoteScalar {
 }
 
 /// A rotation profile on the other side.
-pub struct RemoteRotation(pub RemotePath);
+pub struct RemoteRotation(RemotePath);
+
+impl RemoteRotation {
+    /// Wraps a rotation-profile object.
+    pub fn new(remote: Remote) -> Self {
+        Self(RemotePath::new(remote))
+    }
+}
 
 impl RotationProfile for RemoteRotation {
     fn rotation(&self, t: f64) -> UnitQuaternion<f64> {
         let q: UnitQuaternion<f64> = self.0.get("rotation", ProfileCall::At(t), UnitQuaternion::identity());
-        if q.coords.iter().all(|c| c.is_finite()) {
+        if q.coords.iter().all(|c| c.is_finite()) && (q.coords.norm() - 1.0).abs() < 1e-6 {
             q
         } else {
-            self.0.faults.record(self.0.remote.fault("rotation", format!("non-finite rotation at t = {t}")));
+            self.0.faults.record(self.0.remote.fault("rotation", format!("a non-finite or non-unit rotation at t = {t}")));
             UnitQuaternion::identity()
         }
     }

@@ -155,6 +155,8 @@ impl Serve for RobotServer {
 /// (lengths, finiteness, IK solutions inside the limits) before a host sees it.
 pub struct RemoteRobot {
     remote: Arc<Remote>,
+    /// Lent for one call: nothing that could outlive the call is handed out.
+    lent: bool,
     name: String,
     dof: usize,
     limits: Limits,
@@ -167,6 +169,17 @@ type Statics = (String, u64, Limits, Vec<Friction>, [f64; 3]);
 impl RemoteRobot {
     /// Connects to a robot object, reading its fixed data once.
     pub fn connect(remote: Remote) -> Result<Self, PluginFault> {
+        Self::connect_as(remote, false)
+    }
+
+    /// Connects to a robot lent for the current call only: its
+    /// [`exporters`](RobotModel::exporters) are empty, since they would
+    /// outlive the call.
+    pub fn connect_lent(remote: Remote) -> Result<Self, PluginFault> {
+        Self::connect_as(remote, true)
+    }
+
+    fn connect_as(remote: Remote, lent: bool) -> Result<Self, PluginFault> {
         let (name, dof, limits, friction, g): Statics = remote.call("statics", &RobotCall::Statics)?;
         let dof = dof as usize;
         if limits.dof() != dof || friction.len() != dof {
@@ -178,7 +191,10 @@ impl RemoteRobot {
         if !g.iter().all(|v| v.is_finite()) {
             return Err(remote.fault("statics", "gravity is not finite"));
         }
-        Ok(Self { remote: Arc::new(remote), name, dof, limits, friction, gravity: Vector3::from(g) })
+        if let Some(j) = friction.iter().position(|f| !(f.coulomb.is_finite() && f.viscous.is_finite())) {
+            return Err(remote.fault("statics", format!("friction of joint {j} is not finite")));
+        }
+        Ok(Self { remote: Arc::new(remote), lent, name, dof, limits, friction, gravity: Vector3::from(g) })
     }
 
     fn ask<R: serde::de::DeserializeOwned>(&self, call: &str, request: RobotCall) -> Result<R, PluginFault> {
@@ -273,6 +289,9 @@ impl RobotModel for RemoteRobot {
     }
 
     fn exporters(&self) -> Vec<Box<dyn Exporter>> {
+        if self.lent {
+            return Vec::new();
+        }
         let list: Vec<(String, String)> = self.ask("exporters", RobotCall::Exporters).unwrap_or_default();
         list.into_iter()
             .enumerate()

@@ -143,3 +143,23 @@ fn the_fingerprint_sees_layouts() {
     assert_eq!(super::header().layout, super::layout_fingerprint());
     assert_ne!(super::layout_fingerprint(), 0);
 }
+
+#[test]
+fn the_trajectory_check_refuses_what_a_plugin_could_get_wrong() {
+    let (path, robot) = (line_path(), lift());
+    let good = Fixed(1.0).optimize(&robot, &path, robot.limits(), &OptimizerParams::default()).expect("feasible");
+    assert!(check_trajectory(&robot, &path, robot.limits(), &good).is_ok());
+    let mut stalled = good.clone();
+    stalled.b = vec![0.0; stalled.b.len()];
+    stalled.duration = f64::INFINITY;
+    assert!(check_trajectory(&robot, &path, robot.limits(), &stalled).is_err(), "ṡ = 0 everywhere never arrives");
+    let mut shifted = good.clone();
+    shifted.t[2] += 0.1;
+    assert!(check_trajectory(&robot, &path, robot.limits(), &shifted).unwrap_err().contains("time stamps"));
+    let mut bound = good.clone();
+    bound.lower_bound = Some(good.duration * 2.0);
+    assert!(check_trajectory(&robot, &path, robot.limits(), &bound).unwrap_err().contains("lower bound"));
+    let mut table = good;
+    table.qd = JointTable::zeros(3, 1);
+    assert!(check_trajectory(&robot, &path, robot.limits(), &table).unwrap_err().contains("qd is 3 × 1"));
+}

@@ -187,10 +187,18 @@ fn respond<Q: DeserializeOwned>(answer: impl FnOnce(Q, &[Object]) -> Result<Answ
             STATUS_WIRE
         }
         Err(payload) => {
-            reply.put(panic_message(payload.as_ref()).as_bytes());
+            reply.put(contained_message(payload).as_bytes());
             STATUS_PANIC
         }
     }
+}
+
+/// The message of a caught panic; the payload is forgotten, not dropped (a
+/// payload whose destructor panics must not unwind across the boundary).
+pub fn contained_message(payload: Box<dyn std::any::Any + Send>) -> String {
+    let message = catch_unwind(AssertUnwindSafe(|| panic_message(payload.as_ref()))).unwrap_or_else(|_| "panicked".into());
+    std::mem::forget(payload);
+    message
 }
 
 unsafe extern "C" fn call_owned<S: Serve>(this: *mut c_void, request: Bytes, args: *const Object, n_args: usize, reply: Sink, new_object: *mut Object) -> Status {
