@@ -62,6 +62,24 @@ pub enum ModelError {
         /// The robot folder.
         root: PathBuf,
     },
+    /// A `package://` URI names a package found nowhere.
+    #[error("{uri}: package {package:?} not found; searched: {}", .searched.join("; "))]
+    UnresolvedPackage {
+        /// The URI as written.
+        uri: String,
+        /// The package name.
+        package: String,
+        /// Every place looked at, in order.
+        searched: Vec<String>,
+    },
+    /// A mesh file (STL, COLLADA, OBJ) is malformed or of an unknown format.
+    #[error("{path}: mesh: {message}")]
+    Mesh {
+        /// The mesh file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// An STL file is malformed.
     #[error("{path}: STL: {message}")]
     Stl {

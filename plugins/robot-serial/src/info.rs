@@ -48,9 +48,15 @@ pub fn resolve_robot_spec(spec: &str, assets_root: &Path) -> Result<PathBuf, Mod
 /// Loads a robot from a preset id (`scorbot-er7`) or a path to a `robot.ron`,
 /// a `.urdf` or a robot folder.
 pub fn load_robot(spec: &str, assets_root: &Path) -> Result<SerialRobot, ModelError> {
+    load_robot_with(spec, assets_root, Vec::new())
+}
+
+/// [`load_robot`] with explicit ROS packages (`NAME`, folder) for a URDF's
+/// `package://` meshes, looked up before the environment.
+pub fn load_robot_with(spec: &str, assets_root: &Path, packages: Vec<(String, std::path::PathBuf)>) -> Result<SerialRobot, ModelError> {
     let path = resolve_robot_spec(spec, assets_root)?;
     let is_urdf = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
-    if is_urdf { SerialRobot::load_urdf(&path) } else { SerialRobot::load_ron(&path) }
+    if is_urdf { SerialRobot::load_urdf_with(&path, packages) } else { SerialRobot::load_ron(&path) }
 }
 
 /// The SDK description of a serial robot (what `rpar robot info` prints).

@@ -97,7 +97,12 @@ impl SerialRobot {
 
     /// Loads a URDF; meshes are resolved inside the URDF's folder (see [`crate::urdf`]).
     pub fn load_urdf(path: &Path) -> Result<Self, ModelError> {
-        let chain = urdf::load_urdf_file(path)?;
+        Self::load_urdf_with(path, Vec::new())
+    }
+
+    /// [`load_urdf`](Self::load_urdf) with explicit ROS packages (`NAME`, folder).
+    pub fn load_urdf_with(path: &Path, packages: Vec<(String, std::path::PathBuf)>) -> Result<Self, ModelError> {
+        let chain = urdf::load_urdf_file_with(path, packages)?;
         Self::from_chain(chain, ModelSource::Urdf(path.to_owned()))
     }
 

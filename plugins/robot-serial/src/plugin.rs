@@ -53,12 +53,13 @@ impl RparPlugin for RobotSerialPlugin {
                 GENERIC,
                 env!("CARGO_PKG_NAME"),
                 env!("CARGO_PKG_VERSION"),
-                "any serial chain from a robot.ron (D-H) or URDF; option `path` names the file, a robot folder or a preset id",
+                "any serial chain from a robot.ron (D-H) or URDF; option `path` names the file, a robot folder or a preset id; `packages` (NAME=DIR;…) locates ROS packages",
             )?
-            .with_options(&["path"]),
+            .with_options(&["path", "packages"]),
             move |cfg: &ProviderConfig| -> Result<Box<dyn RobotModel>, ProviderError> {
                 let path = cfg.get("path").ok_or_else(|| provider_error(GENERIC, "option `path` (robot.ron, .urdf or robot folder) is required"))?;
-                let r: SerialRobot = load_robot(path, &root).map_err(|e| provider_error(GENERIC, e))?;
+                let packages = crate::packages::parse_package_map(cfg.get("packages").unwrap_or("")).map_err(|e| provider_error(GENERIC, e))?;
+                let r: SerialRobot = crate::info::load_robot_with(path, &root, packages).map_err(|e| provider_error(GENERIC, e))?;
                 Ok(Box::new(r))
             },
         )?;

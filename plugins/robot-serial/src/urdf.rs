@@ -16,15 +16,17 @@
 //! - Shapes: `<collision>` elements of a link, or its `<visual>` ones if it
 //!   has none. Boxes, cylinders, spheres, capsules and STL meshes (binary or
 //!   ASCII, `scale` applied).
-//! - Mesh paths: the robot folder is the URDF's folder. A relative path is
-//!   resolved in it; `package://PKG/REST` resolves to `ROOT/REST` if that
-//!   exists, else `ROOT/PKG/REST`; `file://` and absolute paths must lie inside
-//!   it. Paths whose normalised or canonical form leaves the folder (`..`,
-//!   symlinks) are rejected with [`ModelError::PathEscapes`].
+//! - Mesh paths: `package://NAME/…` is resolved as ROS does (explicit map,
+//!   the URDF's own package, `ROS_PACKAGE_PATH`, `AMENT_PREFIX_PATH`, then
+//!   the robot folder: see [`crate::packages`]); relative, `file://` and
+//!   absolute paths must lie inside the robot folder (the URDF's folder).
+//!   Paths whose normalised or canonical form leaves their root (`..`,
+//!   symlinks) are rejected with [`ModelError::PathEscapes`]. STL, COLLADA
+//!   and OBJ meshes are read (see [`crate::mesh`]).
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use rpar_sdk::robot::{LinkGeometry, LinkShape};
@@ -32,18 +34,32 @@ use rpar_sdk::{Friction, JointLimit, Limits};
 
 use crate::chain::{BodyInertia, Chain, Element, JointKind};
 use crate::error::ModelError;
-use crate::stl::parse_stl;
+use crate::mesh::read_mesh;
+use crate::packages::PackageResolver;
 
-/// Loads a URDF file; meshes are resolved relative to its folder.
+/// Loads a URDF file; meshes are resolved from its folder and the ROS
+/// package environment (see [`crate::packages`]).
 pub fn load_urdf_file(path: &Path) -> Result<Chain, ModelError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { path: path.to_owned(), source })?;
-    let root = path.parent().map(Path::to_owned).unwrap_or_else(|| PathBuf::from("."));
-    parse_urdf(&text, &path.display().to_string(), Some(&root))
+    load_urdf_file_with(path, Vec::new())
 }
 
-/// Parses URDF text. `root` is the robot folder for meshes; `None` rejects
-/// every mesh (for strings without a folder).
+/// [`load_urdf_file`] with explicit packages (`NAME`, folder) looked up first.
+pub fn load_urdf_file_with(path: &Path, packages: Vec<(String, PathBuf)>) -> Result<Chain, ModelError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { path: path.to_owned(), source })?;
+    let root = path.parent().map(Path::to_owned).unwrap_or_else(|| PathBuf::from("."));
+    let resolver = PackageResolver::new(&root, packages);
+    parse_urdf_with(&text, &path.display().to_string(), Some(&resolver))
+}
+
+/// Parses URDF text. `root` is the robot folder for meshes (no package
+/// environment); `None` rejects every mesh (for strings without a folder).
 pub fn parse_urdf(text: &str, file: &str, root: Option<&Path>) -> Result<Chain, ModelError> {
+    let resolver = root.map(PackageResolver::folder_only);
+    parse_urdf_with(text, file, resolver.as_ref())
+}
+
+/// Parses URDF text, resolving meshes with `resolver` (`None`: every mesh is an error).
+pub fn parse_urdf_with(text: &str, file: &str, resolver: Option<&PackageResolver>) -> Result<Chain, ModelError> {
     // urdf-rs and its XML readers are third-party: never let a panic escape.
     let parsed = std::panic::catch_unwind(|| urdf_rs::read_from_string(text));
     let robot = match parsed {
@@ -51,12 +67,12 @@ pub fn parse_urdf(text: &str, file: &str, root: Option<&Path>) -> Result<Chain, 
         Ok(Err(e)) => return Err(ModelError::UrdfSyntax { file: file.to_owned(), message: e.to_string() }),
         Err(_) => return Err(ModelError::UrdfSyntax { file: file.to_owned(), message: "the XML reader panicked on this input".into() }),
     };
-    Builder { file, root, robot: &robot }.build()
+    Builder { file, resolver, robot: &robot }.build()
 }
 
 struct Builder<'a> {
     file: &'a str,
-    root: Option<&'a Path>,
+    resolver: Option<&'a PackageResolver>,
     robot: &'a urdf_rs::Robot,
 }
 
@@ -252,13 +268,9 @@ impl Builder<'_> {
                     LinkShape::Sphere { radius: *radius }
                 }
                 urdf_rs::Geometry::Mesh { filename, scale } => {
-                    let root = self.root.ok_or_else(|| self.err(loc(), format!("mesh {filename:?} cannot be resolved without a robot folder")))?;
-                    let path = resolve_mesh_path(filename, root)?;
-                    if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("stl")) {
-                        return Err(self.err(loc(), format!("mesh {filename:?}: only STL meshes are supported")));
-                    }
-                    let bytes = std::fs::read(&path).map_err(|source| ModelError::Io { path: path.clone(), source })?;
-                    let mesh = parse_stl(&bytes, &path)?;
+                    let resolver = self.resolver.ok_or_else(|| self.err(loc(), format!("mesh {filename:?} cannot be resolved without a robot folder")))?;
+                    let path = resolver.resolve(filename)?;
+                    let mesh = read_mesh(&path)?;
                     let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
                     if !s.iter().all(|v| v.is_finite()) {
                         return Err(self.err(loc(), "mesh scale is not finite"));
@@ -275,53 +287,10 @@ impl Builder<'_> {
     }
 }
 
-/// Lexically normalises `rel` below `root`; `None` if a `..` climbs above it
-/// or the path is absolute / has a prefix.
-fn join_inside(root: &Path, rel: &Path) -> Option<PathBuf> {
-    let mut parts: Vec<&std::ffi::OsStr> = Vec::new();
-    for c in rel.components() {
-        match c {
-            Component::Normal(p) => parts.push(p),
-            Component::CurDir => {}
-            Component::ParentDir => {
-                parts.pop()?;
-            }
-            Component::RootDir | Component::Prefix(_) => return None,
-        }
-    }
-    let mut out = root.to_owned();
-    out.extend(parts);
-    Some(out)
-}
-
-/// Resolves a URDF mesh `filename` inside the robot folder `root` (rules in
-/// the module docs). The result exists and lies inside `root` after
-/// canonicalisation.
+/// Resolves a URDF mesh `filename` inside the robot folder `root`, without
+/// the ROS package environment (see [`PackageResolver::folder_only`]).
 pub fn resolve_mesh_path(filename: &str, root: &Path) -> Result<PathBuf, ModelError> {
-    let escapes = || ModelError::PathEscapes { path: filename.to_owned(), root: root.to_owned() };
-    let canon_root = root.canonicalize().map_err(|source| ModelError::Io { path: root.to_owned(), source })?;
-    let candidate = if let Some(rest) = filename.strip_prefix("package://") {
-        let (pkg, tail) = rest.split_once('/').ok_or_else(escapes)?;
-        let direct = join_inside(root, Path::new(tail)).ok_or_else(escapes)?;
-        if direct.exists() { direct } else { join_inside(root, &Path::new(pkg).join(tail)).ok_or_else(escapes)? }
-    } else {
-        let raw = filename.strip_prefix("file://").unwrap_or(filename);
-        let p = Path::new(raw);
-        if p.is_absolute() {
-            let c = p.canonicalize().map_err(|source| ModelError::Io { path: p.to_owned(), source })?;
-            if !c.starts_with(&canon_root) {
-                return Err(escapes());
-            }
-            c
-        } else {
-            join_inside(root, p).ok_or_else(escapes)?
-        }
-    };
-    let canon = candidate.canonicalize().map_err(|source| ModelError::Io { path: candidate.clone(), source })?;
-    if !canon.starts_with(&canon_root) {
-        return Err(escapes());
-    }
-    Ok(canon)
+    PackageResolver::folder_only(root).resolve(filename)
 }
 
 /// Shortest round-trip text of an f64, with an exponent for tiny/huge values.

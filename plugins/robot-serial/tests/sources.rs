@@ -214,7 +214,7 @@ fn meshes_resolve_inside_the_robot_folder_only() {
     assert!(matches!(SerialRobot::load_urdf(&robot.join("bad.urdf")), Err(ModelError::PathEscapes { .. })));
     std::fs::write(robot.join("meshes/broken.stl"), b"solid x\nfacet\nvertex 0 0\n").expect("write");
     std::fs::write(robot.join("broken.urdf"), urdf_with_mesh("meshes/broken.stl")).expect("write");
-    assert!(matches!(SerialRobot::load_urdf(&robot.join("broken.urdf")), Err(ModelError::Stl { .. })));
+    assert!(matches!(SerialRobot::load_urdf(&robot.join("broken.urdf")), Err(ModelError::Mesh { .. })));
 }
 
 /// Mutations of a text: byte flips, deletions, duplications, truncation.
