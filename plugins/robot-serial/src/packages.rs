@@ -4,8 +4,13 @@
 //! A package `NAME` is looked up, in order, in:
 //! 1. the explicit map (`--package NAME=DIR`, provider option `packages`),
 //! 2. the package the URDF lies in (the nearest `package.xml` above the
-//!    URDF whose `<name>` is `NAME`),
+//!    URDF, if it is package `NAME`),
 //! 3. `ROS_PACKAGE_PATH` (ROS 1: folders crawled for `package.xml`),
+//!
+//! A folder with a `package.xml` is package `NAME` when its `<name>` is
+//! `NAME` or, as in an ament `share/` tree, the folder itself is named
+//! `NAME` (installed trees whose `package.xml` names another package, e.g.
+//! `share/example-robot-data/` of `example_robot_descriptions`, are common).
 //! 4. `AMENT_PREFIX_PATH` (ROS 2: `PREFIX/share/NAME/package.xml`),
 //! 5. the robot folder itself (`ROOT/REST` or `ROOT/NAME/REST`: robot folders
 //!    that ship their meshes without a package).
@@ -90,7 +95,7 @@ impl PackageResolver {
         while let Some(d) = dir {
             let xml = d.join("package.xml");
             if xml.is_file() {
-                if package_name(&xml).as_deref() == Some(name) {
+                if is_package(d, name) {
                     return (Some(d.to_owned()), searched);
                 }
                 searched.push(format!("{} (package {:?})", xml.display(), package_name(&xml).unwrap_or_default()));
@@ -160,12 +165,16 @@ fn inside(path: &Path, root: &Path, filename: &str) -> Result<PathBuf, ModelErro
     Ok(canon)
 }
 
+/// Whether `dir` (holding a `package.xml`) is package `name`.
+fn is_package(dir: &Path, name: &str) -> bool {
+    package_name(&dir.join("package.xml")).as_deref() == Some(name) || dir.file_name().is_some_and(|f| f == name)
+}
+
 /// The folder below `dir` (at most `depth` levels) holding a `package.xml`
 /// named `name`; packages are not descended into (as rospack does).
 fn crawl(dir: &Path, name: &str, depth: usize) -> Option<PathBuf> {
-    let xml = dir.join("package.xml");
-    if xml.is_file() {
-        return (package_name(&xml).as_deref() == Some(name)).then(|| dir.to_owned());
+    if dir.join("package.xml").is_file() {
+        return is_package(dir, name).then(|| dir.to_owned());
     }
     if depth == 0 {
         return None;
