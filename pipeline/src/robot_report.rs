@@ -23,8 +23,12 @@ pub struct DynamicsRow {
     /// M(q), row-major.
     #[serde(rename = "M")]
     pub m: Vec<Vec<f64>>,
-    /// Forward dynamics of τ: should reproduce q̈.
-    pub qdd_fd: Vec<f64>,
+    /// Forward dynamics of τ: should reproduce q̈. `None` when M is singular
+    /// (massless links): τ and M are still reported, see `qdd_fd_error`.
+    pub qdd_fd: Option<Vec<f64>>,
+    /// Why forward dynamics cannot run at this state (e.g. which joints move no inertia).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub qdd_fd_error: Option<String>,
 }
 
 /// Why a dynamics report failed.
@@ -72,11 +76,17 @@ pub fn dynamics_rows(model: &dyn RobotModel, states: &[DynamicsState]) -> Result
             let wrap = |source| ReportError::Robot { index, source };
             let tau = model.inverse_dynamics(&s.q, &s.qd, &s.qdd).map_err(wrap)?;
             let m = model.mass_matrix(&s.q).map_err(wrap)?;
-            let qdd_fd = model.forward_dynamics(&s.q, &s.qd, tau.as_slice()).map_err(wrap)?;
+            // A singular M (massless links) only rules out forward dynamics.
+            let (qdd_fd, qdd_fd_error) = match model.forward_dynamics(&s.q, &s.qd, tau.as_slice()) {
+                Ok(qdd) => (Some(qdd.iter().copied().collect()), None),
+                Err(e @ rpar_sdk::RobotError::SingularMassMatrix { .. }) => (None, Some(e.to_string())),
+                Err(e) => return Err(wrap(e)),
+            };
             Ok(DynamicsRow {
                 tau: tau.iter().copied().collect(),
                 m: (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect(),
-                qdd_fd: qdd_fd.iter().copied().collect(),
+                qdd_fd,
+                qdd_fd_error,
             })
         })
         .collect()

@@ -95,9 +95,16 @@ pub enum RobotError {
         /// The value.
         value: f64,
     },
-    /// The mass matrix is not positive definite at this configuration.
-    #[error("mass matrix is not positive definite (model inertias are inconsistent)")]
-    SingularMassMatrix,
+    /// The mass matrix is not positive definite at this configuration, so
+    /// forward dynamics (and simulation) cannot run; inverse dynamics and M
+    /// itself are still defined.
+    #[error("mass matrix is singular: {}", singular_joints_text(.joints))]
+    SingularMassMatrix {
+        /// The joints (0-based) that move no inertia about their axes
+        /// (massless links beyond them), or the pivot where the
+        /// factorisation failed when no joint is alone to blame.
+        joints: Vec<usize>,
+    },
     /// The model does not provide this capability.
     #[error("robot model does not support {0}")]
     Unsupported(#[serde(deserialize_with = "interned")] StaticStr),
@@ -122,6 +129,22 @@ pub enum RobotError {
     /// A dynamically loaded plugin failed inside the call.
     #[error(transparent)]
     Plugin(#[from] PluginFault),
+}
+
+fn singular_joints_text(joints: &[usize]) -> String {
+    let list: Vec<String> = joints.iter().map(|j| (j + 1).to_string()).collect();
+    match list.len() {
+        0 => "the model's inertias are inconsistent".into(),
+        1 => format!("joint {} moves no inertia about its axis (its link and those beyond it are massless)", list[0]),
+        _ => format!("joints {} move no inertia about their axes (their links and those beyond are massless)", list.join(", ")),
+    }
+}
+
+/// The joints whose diagonal entry of the mass matrix `m` (n × n, row-major
+/// via `at`) is zero relative to the largest: the links that make M singular.
+pub fn massless_joints(n: usize, at: impl Fn(usize, usize) -> f64) -> Vec<usize> {
+    let scale = (0..n).map(|j| at(j, j).abs()).fold(0.0, f64::max);
+    (0..n).filter(|&j| !(at(j, j) > 1e-12 * scale.max(f64::MIN_POSITIVE))).collect()
 }
 
 /// Errors of inverse kinematics.

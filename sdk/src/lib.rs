@@ -43,7 +43,7 @@ pub mod robot_edit;
 pub mod tracker;
 pub mod trajectory;
 
-pub use error::{
+pub use error::{massless_joints,
     Constraint, PluginFault,
     ExportError, IkError, InterpError, ModeError, PlanError, ProviderError, RegistryError,
     RobotError, TrackerError,

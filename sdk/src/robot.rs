@@ -443,10 +443,9 @@ pub trait RobotModel: Send + Sync {
         check_joint_slice("tau", tau, n)?;
         let mut bias = JointVector::zeros(n);
         self.rnea(q, qd, &vec![0.0; n], DynamicsTerms::ALL, bias.as_mut_slice())?;
-        let chol = self
-            .mass_matrix(q)?
-            .cholesky()
-            .ok_or(RobotError::SingularMassMatrix)?;
+        let m = self.mass_matrix(q)?;
+        let joints = crate::error::massless_joints(n, |i, j| m[(i, j)]);
+        let chol = m.cholesky().ok_or(RobotError::SingularMassMatrix { joints })?;
         Ok(chol.solve(&(JointVector::from_column_slice(tau) - bias)))
     }
 

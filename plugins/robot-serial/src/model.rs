@@ -422,8 +422,9 @@ impl RobotModel for SerialRobot {
         }
         let mut m = [[0.0; MAX_DOF]; MAX_DOF];
         crba::mass_matrix(&self.fast, q, &mut m);
+        let joints = rpar_sdk::error::massless_joints(n, |i, j| m[i][j]);
         if !crba::cholesky_solve(&mut m, n, &mut b[..n]) {
-            return Err(RobotError::SingularMassMatrix);
+            return Err(RobotError::SingularMassMatrix { joints });
         }
         Ok(JointVector::from_column_slice(&b[..n]))
     }
