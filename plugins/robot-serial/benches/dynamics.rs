@@ -1,4 +1,4 @@
-//! Criterion benchmarks of the Scorbot ER-VII dynamics hot paths.
+//! Criterion benchmarks of the dynamics and IK hot paths (Scorbot ER-VII, UR5, Panda-like arm).
 #![allow(missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -24,6 +24,21 @@ fn bench(c: &mut Criterion) {
     let t = r.fk(&q).expect("fk").end_effector;
     let pose = rpar_sdk::Pose::new(rpar_sdk::Frame::Base, rpar_sdk::Frame::EndEffector, t);
     c.bench_function("scorbot_ik_analytic", |b| b.iter(|| r.ik(black_box(&pose), black_box(&q))));
+    // Numerical IK from a seed 0.05 rad off the generating configuration.
+    let ur5 = load_robot("ur5", &repo_assets_root()).expect("ur5");
+    let q6 = [0.4, -1.1, 1.3, -0.9, 1.2, 0.3];
+    let seed6: Vec<f64> = q6.iter().enumerate().map(|(i, v)| v + if i % 2 == 0 { 0.05 } else { -0.05 }).collect();
+    let pose6 = rpar_sdk::Pose::new(rpar_sdk::Frame::Base, rpar_sdk::Frame::EndEffector, ur5.fk(&q6).expect("fk").end_effector);
+    c.bench_function("ur5_ik_numeric_nearby_seed", |b| b.iter(|| ur5.ik(black_box(&pose6), black_box(&seed6))));
+    let panda_file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/panda-like.urdf");
+    let text: String = std::fs::read_to_string(&panda_file).expect("panda-like").lines().filter(|l| !l.contains("<mesh ")).collect::<Vec<_>>().join("\n");
+    let options = rpar_robot_serial::urdf::UrdfOptions { tip: Some("panda_hand_tcp".into()), ..Default::default() };
+    let chain = rpar_robot_serial::urdf::parse_urdf_with(&text, "panda-like", None, &options).expect("parses");
+    let panda = rpar_robot_serial::SerialRobot::from_chain(chain, rpar_robot_serial::ModelSource::Code).expect("valid");
+    let q7 = [0.3, -0.4, 0.2, -1.8, 0.3, 1.6, 0.5];
+    let seed7: Vec<f64> = q7.iter().enumerate().map(|(i, v)| v + if i % 2 == 0 { 0.05 } else { -0.05 }).collect();
+    let pose7 = rpar_sdk::Pose::new(rpar_sdk::Frame::Base, rpar_sdk::Frame::EndEffector, panda.fk(&q7).expect("fk").end_effector);
+    c.bench_function("panda_like_ik_numeric_nearby_seed", |b| b.iter(|| panda.ik(black_box(&pose7), black_box(&seed7))));
 }
 
 criterion_group!(benches, bench);

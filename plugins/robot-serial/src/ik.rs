@@ -1,9 +1,9 @@
 //! Inverse kinematics (§3.3.2.2): closed form for the Scorbot-type 5-DOF arm
-//! (base yaw, three parallel pitch joints, tool roll), damped least squares for
-//! any other chain.
+//! (base yaw, three parallel pitch joints, tool roll); any other chain is
+//! solved numerically ([`crate::numeric_ik`]).
 
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Vector3, Vector6};
-use rpar_sdk::{IkError, JointVector, Limits};
+use rpar_sdk::{IkError, JointVector};
 
 use crate::chain::Chain;
 use crate::dh::DhRow;
@@ -188,7 +188,7 @@ pub fn residual(chain: &Chain, target: &Isometry3<f64>, q: &[f64]) -> (f64, f64)
     crate::tf::Tf::from_iso(target).distance(&crate::kinematics::end_effector_tf(chain, q))
 }
 
-fn sort_dedupe(mut sols: Vec<Vec<f64>>, seed: &[f64]) -> Vec<JointVector> {
+pub(crate) fn sort_dedupe(mut sols: Vec<Vec<f64>>, seed: &[f64]) -> Vec<JointVector> {
     let dist = |s: &Vec<f64>| s.iter().zip(seed).map(|(a, b)| (a - b) * (a - b)).sum::<f64>();
     sols.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
     let mut out: Vec<Vec<f64>> = Vec::new();
@@ -233,75 +233,10 @@ pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, target: &Isometry3<f64>, 
     Ok(sort_dedupe(sols, seed))
 }
 
-/// Damped-least-squares IK (Levenberg–Marquardt on the 6-D pose error,
-/// joints clamped to their ranges) from the seed and a few deterministic
-/// restarts. Returns the distinct converged solutions, nearest to the seed first.
+/// Numerical IK for chains without a closed form (see [`crate::numeric_ik`]),
+/// with the default settings.
 pub fn solve_dls(chain: &Chain, target: &Isometry3<f64>, seed: &[f64]) -> Result<Vec<JointVector>, IkError> {
-    let n = chain.dof();
-    let limits: &Limits = &chain.limits;
-    let mut starts = vec![seed.to_vec()];
-    starts.push(limits.joints().iter().map(|l| 0.5 * (l.position_min + l.position_max)).collect());
-    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-    for _ in 0..6 {
-        starts.push(
-            limits
-                .joints()
-                .iter()
-                .map(|l| {
-                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                    let u = (state >> 11) as f64 / (1u64 << 53) as f64;
-                    l.position_min + u * (l.position_max - l.position_min)
-                })
-                .collect(),
-        );
-    }
-    let mut sols = Vec::new();
-    let mut best = f64::INFINITY;
-    let iterations = 200;
-    for (si, start) in starts.into_iter().enumerate() {
-        let mut q = start;
-        for (j, l) in limits.joints().iter().enumerate() {
-            q[j] = q[j].clamp(l.position_min, l.position_max);
-        }
-        let mut lambda = 1e-2;
-        let mut err = pose_error(target, &end_effector(chain, &q));
-        for _ in 0..iterations {
-            if err.norm() < IK_TOLERANCE * 0.1 {
-                break;
-            }
-            let j = jacobian(chain, &q);
-            let jt = j.transpose();
-            let a = &j * &jt + DMatrix::identity(6, 6) * (lambda * lambda);
-            let Some(ch) = a.cholesky() else { break };
-            let dq = &jt * ch.solve(&DVector::from_column_slice(err.as_slice()));
-            let trial: Vec<f64> = (0..n)
-                .map(|k| {
-                    let l = limits.joints()[k];
-                    (q[k] + dq[k]).clamp(l.position_min, l.position_max)
-                })
-                .collect();
-            let e2 = pose_error(target, &end_effector(chain, &trial));
-            if e2.norm() < err.norm() {
-                q = trial;
-                err = e2;
-                lambda = (lambda * 0.3).max(1e-9);
-            } else {
-                lambda = (lambda * 4.0).min(1e3);
-            }
-        }
-        let (ep, er) = residual(chain, target, &q);
-        best = best.min(ep + er);
-        if ep < IK_TOLERANCE && er < IK_TOLERANCE {
-            sols.push(q);
-            if si == 0 {
-                break; // converged from the seed: the nearest solution
-            }
-        }
-    }
-    if sols.is_empty() {
-        return Err(IkError::NotConverged { iterations, residual: best });
-    }
-    Ok(sort_dedupe(sols, seed))
+    crate::numeric_ik::solve(chain, target, seed, &crate::numeric_ik::IkSettings::default())
 }
 
 /// Target in B with the sanity checks every IK shares.

@@ -7,13 +7,14 @@ use rpar_sdk::{JointDescription, RobotDescription};
 use crate::chain::JointKind;
 use crate::error::ModelError;
 use crate::model::{ModelSource, SerialRobot};
+use crate::urdf::UrdfOptions;
 
-/// Ids of the presets shipped in `assets/robots/` (folders with a `robot.ron`).
+/// Ids of the presets shipped in `assets/robots/` (folders with a `robot.ron` or a `robot.urdf`).
 pub fn preset_ids(assets_root: &Path) -> Vec<String> {
     let mut ids: Vec<String> = std::fs::read_dir(assets_root.join("robots"))
         .map(|rd| {
             rd.filter_map(Result::ok)
-                .filter(|e| e.path().join("robot.ron").is_file())
+                .filter(|e| e.path().join("robot.ron").is_file() || e.path().join("robot.urdf").is_file())
                 .filter_map(|e| e.file_name().into_string().ok())
                 .collect()
         })
@@ -48,15 +49,22 @@ pub fn resolve_robot_spec(spec: &str, assets_root: &Path) -> Result<PathBuf, Mod
 /// Loads a robot from a preset id (`scorbot-er7`) or a path to a `robot.ron`,
 /// a `.urdf` or a robot folder.
 pub fn load_robot(spec: &str, assets_root: &Path) -> Result<SerialRobot, ModelError> {
-    load_robot_with(spec, assets_root, Vec::new())
+    load_robot_with(spec, assets_root, &UrdfOptions::default())
 }
 
-/// [`load_robot`] with explicit ROS packages (`NAME`, folder) for a URDF's
-/// `package://` meshes, looked up before the environment.
-pub fn load_robot_with(spec: &str, assets_root: &Path, packages: Vec<(String, std::path::PathBuf)>) -> Result<SerialRobot, ModelError> {
+/// [`load_robot`] with URDF options: explicit ROS packages for `package://`
+/// meshes (looked up before the environment), the tip link, locked joints.
+/// A D-H `robot.ron` takes none of them.
+pub fn load_robot_with(spec: &str, assets_root: &Path, options: &UrdfOptions) -> Result<SerialRobot, ModelError> {
     let path = resolve_robot_spec(spec, assets_root)?;
     let is_urdf = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
-    if is_urdf { SerialRobot::load_urdf_with(&path, packages) } else { SerialRobot::load_ron(&path) }
+    if is_urdf {
+        return SerialRobot::load_urdf_with(&path, options);
+    }
+    if options.tip.is_some() || !options.locks.is_empty() {
+        return Err(ModelError::invalid(path.display().to_string(), "`tip` and `lock` apply to URDF robots; a D-H robot.ron is one serial chain"));
+    }
+    SerialRobot::load_ron(&path)
 }
 
 /// The SDK description of a serial robot (what `rpar robot info` prints).

@@ -33,6 +33,7 @@ pub mod info;
 pub mod kinematics;
 pub mod mesh;
 pub mod model;
+pub mod numeric_ik;
 pub mod packages;
 pub mod plugin;
 pub mod rnea;

@@ -97,12 +97,12 @@ impl SerialRobot {
 
     /// Loads a URDF; meshes are resolved inside the URDF's folder (see [`crate::urdf`]).
     pub fn load_urdf(path: &Path) -> Result<Self, ModelError> {
-        Self::load_urdf_with(path, Vec::new())
+        Self::load_urdf_with(path, &urdf::UrdfOptions::default())
     }
 
-    /// [`load_urdf`](Self::load_urdf) with explicit ROS packages (`NAME`, folder).
-    pub fn load_urdf_with(path: &Path, packages: Vec<(String, std::path::PathBuf)>) -> Result<Self, ModelError> {
-        let chain = urdf::load_urdf_file_with(path, packages)?;
+    /// [`load_urdf`](Self::load_urdf) with explicit ROS packages, a tip link and locked joints.
+    pub fn load_urdf_with(path: &Path, options: &urdf::UrdfOptions) -> Result<Self, ModelError> {
+        let chain = urdf::load_urdf_file_with(path, options)?;
         Self::from_chain(chain, ModelSource::Urdf(path.to_owned()))
     }
 

@@ -7,6 +7,7 @@ use rpar_sdk::{ProviderConfig, ProviderError, ProviderInfo, Registry, RegistryEr
 
 use crate::info::load_robot;
 use crate::model::SerialRobot;
+use crate::urdf::UrdfOptions;
 
 /// The robot-serial plugin. `assets_root` is the folder holding `robots/`.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -53,13 +54,13 @@ impl RparPlugin for RobotSerialPlugin {
                 GENERIC,
                 env!("CARGO_PKG_NAME"),
                 env!("CARGO_PKG_VERSION"),
-                "any serial chain from a robot.ron (D-H) or URDF; option `path` names the file, a robot folder or a preset id; `packages` (NAME=DIR;…) locates ROS packages",
+                "any serial chain from a robot.ron (D-H) or URDF; option `path` names the file, a robot folder or a preset id; `packages` (NAME=DIR;…) locates ROS packages; URDF trees: `tip` (link), `lock` (JOINT=VALUE;…)",
             )?
-            .with_options(&["path", "packages"]),
+            .with_options(&["path", "packages", "tip", "lock"]),
             move |cfg: &ProviderConfig| -> Result<Box<dyn RobotModel>, ProviderError> {
                 let path = cfg.get("path").ok_or_else(|| provider_error(GENERIC, "option `path` (robot.ron, .urdf or robot folder) is required"))?;
-                let packages = crate::packages::parse_package_map(cfg.get("packages").unwrap_or("")).map_err(|e| provider_error(GENERIC, e))?;
-                let r: SerialRobot = crate::info::load_robot_with(path, &root, packages).map_err(|e| provider_error(GENERIC, e))?;
+                let options = UrdfOptions::from_options(|k| cfg.get(k)).map_err(|e| provider_error(GENERIC, e))?;
+                let r: SerialRobot = crate::info::load_robot_with(path, &root, &options).map_err(|e| provider_error(GENERIC, e))?;
                 Ok(Box::new(r))
             },
         )?;

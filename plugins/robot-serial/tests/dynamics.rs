@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{random_q, random_vec, rng, scorbot, scorbot_with_everything};
+use common::{panda_like, random_q, random_vec, rng, scorbot, scorbot_with_everything, ur5, ur5_continuous_damped};
 use rand::RngExt;
 use rpar_robot_serial::SerialRobot;
 use rpar_sdk::{DynamicsTerms, RobotModel};
@@ -38,11 +38,18 @@ fn energy(r: &SerialRobot, q: &[f64], qd: &[f64]) -> f64 {
     r.kinetic_energy(q, qd).expect("T") + r.potential_energy(q).expect("V")
 }
 
+/// Every robot the dynamics checks run on: the Scorbot (D-H), the UR5
+/// (URDF, 6 axes; also with a continuous joint, damping and friction) and
+/// the Panda-like 7-axis tree with its fingers locked.
+fn robots() -> Vec<SerialRobot> {
+    vec![scorbot(), scorbot_with_everything(), ur5(), ur5_continuous_damped(), panda_like(0.02)]
+}
+
 #[test]
 fn energy_balance_along_random_smooth_trajectories() {
     // τ·q̇ = d/dt(T + V) + Σ(F_c|q̇| + F_v q̇²); d/dt by a central difference
     // with h = 1e-4 s (truncation ~h²·E''' ≈ 1e-7 W): tolerance 1e-6 W + 1e-6·|τ·q̇|.
-    for robot in [scorbot(), scorbot_with_everything()] {
+    for robot in robots() {
         let mut g = rng(1);
         for _ in 0..20 {
             let tr = Traj::random(&robot, &mut g);
@@ -70,7 +77,7 @@ fn energy_balance_along_random_smooth_trajectories() {
 
 #[test]
 fn crba_is_spd_and_equals_rne_columns() {
-    for robot in [scorbot(), scorbot_with_everything()] {
+    for robot in robots() {
         let n = robot.dof();
         let mut g = rng(2);
         for _ in 0..200 {
@@ -94,7 +101,7 @@ fn crba_is_spd_and_equals_rne_columns() {
 
 #[test]
 fn forward_of_inverse_dynamics_is_identity() {
-    for robot in [scorbot(), scorbot_with_everything()] {
+    for robot in robots() {
         let n = robot.dof();
         let mut g = rng(3);
         for _ in 0..500 {
@@ -139,7 +146,7 @@ fn coulomb_uses_sgn_zero_and_terms_switch() {
 #[test]
 fn path_dynamics_reproduces_rne_along_a_path() {
     // τ(q, q' ṡ, q'' ṡ² + q' s̈) = m s̈ + c ṡ² + g + v ṡ for ṡ > 0.
-    for robot in [scorbot(), scorbot_with_everything()] {
+    for robot in robots() {
         let n = robot.dof();
         let mut g = rng(4);
         for _ in 0..500 {

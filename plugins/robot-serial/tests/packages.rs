@@ -83,7 +83,7 @@ fn package_tree(name: &str, test: &str) -> (PathBuf, PathBuf) {
 }
 
 fn parse(file: &Path, resolver: &PackageResolver) -> Result<rpar_robot_serial::chain::Chain, ModelError> {
-    parse_urdf_with(&std::fs::read_to_string(file).expect("urdf"), &file.display().to_string(), Some(resolver))
+    parse_urdf_with(&std::fs::read_to_string(file).expect("urdf"), &file.display().to_string(), Some(resolver), &Default::default())
 }
 
 fn mesh_sizes(chain: &rpar_robot_serial::chain::Chain) -> Vec<(usize, usize)> {
