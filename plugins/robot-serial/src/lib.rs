@@ -25,6 +25,7 @@ pub mod chain;
 pub mod crba;
 pub mod dh;
 pub mod dh_layout;
+pub mod discover;
 pub mod edit;
 pub mod error;
 pub mod export;

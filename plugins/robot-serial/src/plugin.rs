@@ -1,10 +1,12 @@
-//! The plugin door: registers `robot/scorbot-er7` and `robot/serial-chain`.
+//! The plugin door: registers `robot/scorbot-er7`, `robot/serial-chain` and
+//! `robot/<name>` for every robot found as data ([`crate::discover`]).
 
 use std::path::{Path, PathBuf};
 
 use rpar_sdk::registry::RobotKind;
-use rpar_sdk::{ProviderConfig, ProviderError, ProviderInfo, Registry, RegistryError, RobotModel, RparPlugin};
+use rpar_sdk::{Origin, ProviderConfig, ProviderError, ProviderId, ProviderInfo, Registry, RegistryError, RobotModel, RparPlugin};
 
+use crate::discover::{discover, robot_dirs};
 use crate::info::load_robot;
 use crate::model::SerialRobot;
 use crate::urdf::UrdfOptions;
@@ -64,7 +66,49 @@ impl RparPlugin for RobotSerialPlugin {
                 Ok(Box::new(r))
             },
         )?;
+        self.register_found_robots(registry);
         Ok(())
+    }
+}
+
+impl RobotSerialPlugin {
+    /// Registers `robot/<name>` for every robot folder and URDF of
+    /// [`crate::discover::robot_dirs`] (the Scorbot preset keeps its own
+    /// provider); a name taken twice or an unusable one is a load error.
+    fn register_found_robots(&self, registry: &mut Registry) {
+        let (found, shadowed) = discover(&robot_dirs(&self.assets_root));
+        let preset = self.assets_root.join("robots/scorbot-er7");
+        for robot in found.into_iter().filter(|r| !r.file.starts_with(&preset)) {
+            let id = format!("robot/{}", robot.name);
+            let info = match ProviderId::parse(&id) {
+                Ok(pid) => ProviderInfo {
+                    id: pid,
+                    version: env!("CARGO_PKG_VERSION").to_owned(),
+                    origin: Origin::Data { path: robot.file.clone() },
+                    description: format!("{} from {}; URDF options `tip`, `lock`, `packages`", robot.name, robot.file.display()),
+                    options: ["tip", "lock", "packages"].map(str::to_owned).to_vec(),
+                },
+                Err(e) => {
+                    let reason = format!("{}: {e}", robot.file.display());
+                    registry.record_load_error(RegistryError::Load { file: robot.file, reason });
+                    continue;
+                }
+            };
+            let (file, root, pid) = (robot.file.clone(), self.assets_root.clone(), id.clone());
+            let factory = move |cfg: &ProviderConfig| -> Result<Box<dyn RobotModel>, ProviderError> {
+                let options = UrdfOptions::from_options(|k| cfg.get(k)).map_err(|e| provider_error(&pid, e))?;
+                let r = crate::info::load_robot_with(&file.display().to_string(), &root, &options).map_err(|e| provider_error(&pid, e))?;
+                Ok(Box::new(r))
+            };
+            if let Err(e) = registry.register::<RobotKind>(info, factory) {
+                let reason = format!("{}: {e}", robot.file.display());
+                registry.record_load_error(RegistryError::Load { file: robot.file, reason });
+            }
+        }
+        for s in shadowed {
+            let reason = format!("{}: a robot of this name is already provided by {}", s.file.display(), s.by.display());
+            registry.record_load_error(RegistryError::Load { file: s.file, reason });
+        }
     }
 }
 

@@ -169,3 +169,39 @@ fn a_mesh_never_comes_from_outside_the_package_root() {
     assert!(read_mesh(&dir.join("src/pkg/package.xml")).expect_err("xml").to_string().contains("unsupported mesh format"));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn the_panda_like_tree_loads_from_its_package_with_a_tip() {
+    // example-robot-data's layout: DIR/example-robot-data/{package.xml,
+    // robots/panda_description/{urdf,meshes/visual,meshes/collision}}, with
+    // COLLADA visuals and STL collisions, found through ROS_PACKAGE_PATH.
+    let dir = std::env::temp_dir().join(format!("rpar-packages-{}-panda", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let pkg = dir.join("example-robot-data");
+    let desc = pkg.join("robots/panda_description");
+    for sub in ["urdf", "meshes/visual", "meshes/collision"] {
+        std::fs::create_dir_all(desc.join(sub)).expect("dirs");
+    }
+    std::fs::write(pkg.join("package.xml"), "<package format=\"3\"><name>example-robot-data</name><version>6.0.0</version></package>\n").expect("package.xml");
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/panda-like.urdf")).expect("urdf");
+    for name in ["link0", "link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand"] {
+        std::fs::write(desc.join(format!("meshes/visual/{name}.dae")), dae(0.1)).expect("dae");
+        std::fs::write(desc.join(format!("meshes/collision/{name}.stl")), STL).expect("stl");
+    }
+    let file = desc.join("urdf/panda.urdf");
+    std::fs::write(&file, &text).expect("urdf");
+    let away = dir.join("elsewhere");
+    std::fs::create_dir_all(&away).expect("dir");
+    let copy = away.join("panda.urdf");
+    std::fs::copy(&file, &copy).expect("copy");
+    let ros = PackageResolver::with_search_paths(&away, Vec::new(), vec![dir.clone()], Vec::new());
+    let options = rpar_robot_serial::urdf::UrdfOptions { tip: Some("panda_hand_tcp".into()), ..Default::default() };
+    let chain = parse_urdf_with(&text, &copy.display().to_string(), Some(&ros), &options).expect("loads with its meshes");
+    assert_eq!(chain.dof(), 7);
+    // Eight links with STL collision meshes (link0–link7); the hand and fingers have boxes.
+    assert_eq!(mesh_sizes(&chain).len(), 8);
+    // Without the tip: the error lists the leaves.
+    let e = parse_urdf_with(&text, "panda", Some(&ros), &Default::default()).expect_err("branches").to_string();
+    assert!(e.contains("panda_hand_tcp") && e.contains("panda_leftfinger"), "{e}");
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -270,11 +270,13 @@ fn randomized_mutations_never_panic_either_parser() {
 }
 
 #[test]
-fn plugin_registers_both_providers() {
+fn plugin_registers_its_providers_and_the_shipped_robots() {
     let mut reg = Registry::new();
     reg.add_plugin(&RobotSerialPlugin::new(repo_assets_root())).expect("registers");
     let ids: Vec<String> = reg.providers(ProviderKind::Robot).map(|i| i.id.to_string()).collect();
-    assert_eq!(ids, ["robot/scorbot-er7", "robot/serial-chain"]);
+    // The two code providers first; then the robots found as data (the
+    // shipped UR5, and any in $RPAR_ROBOT_PATH or the user's folder).
+    assert_eq!(ids[..3], ["robot/scorbot-er7", "robot/serial-chain", "robot/ur5"]);
     let info = reg.info("robot/scorbot-er7").expect("info");
     assert_eq!(info.version, env!("CARGO_PKG_VERSION"));
     let r = reg.create::<RobotKind>("robot/scorbot-er7", &ProviderConfig::default()).expect("creates");
@@ -333,4 +335,37 @@ fn the_shipped_urdf_has_the_presets_closed_form_and_arm_plane() {
     let tilted = text.replacen("<axis xyz=\"0.0 0.0 1.0\"/>", "<axis xyz=\"1.0 0.0 0.0\"/>", 2);
     let other = SerialRobot::from_chain(parse_urdf(&tilted, "tilted.urdf", None).expect("parses"), ModelSource::Code).expect("valid");
     assert!(other.five_dof_arm().is_none());
+}
+
+#[test]
+fn robot_folders_and_urdfs_become_data_providers() {
+    use rpar_robot_serial::discover::discover;
+    let dir = std::env::temp_dir().join(format!("rpar-discover-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    std::fs::create_dir_all(a.join("ur5-copy")).expect("dir");
+    std::fs::create_dir_all(&b).expect("dir");
+    let ur5 = rpar_robot_serial::plugin::repo_assets_root().join("robots/ur5/robot.urdf");
+    std::fs::copy(&ur5, a.join("ur5-copy/robot.urdf")).expect("copy");
+    std::fs::copy(&ur5, a.join("arm.urdf")).expect("copy");
+    std::fs::copy(&ur5, b.join("arm.urdf")).expect("copy");
+    std::fs::write(a.join("notes.txt"), "not a robot").expect("txt");
+    std::fs::create_dir_all(a.join("empty")).expect("dir");
+    let (found, shadowed) = discover(&[a.clone(), b.clone(), dir.join("missing")]);
+    let names: Vec<&str> = found.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names, ["arm", "ur5-copy"]);
+    assert_eq!(shadowed.len(), 1);
+    assert_eq!((shadowed[0].file.clone(), shadowed[0].by.clone()), (b.join("arm.urdf"), a.join("arm.urdf")));
+    // Through the plugin: the shipped UR5 is `robot/ur5`, from its file.
+    let registry = {
+        let mut r = rpar_sdk::Registry::new();
+        r.add_plugin(&rpar_robot_serial::RobotSerialPlugin::new(rpar_robot_serial::plugin::repo_assets_root())).expect("registers");
+        r
+    };
+    let info = registry.info("robot/ur5").expect("robot/ur5 registered");
+    assert!(matches!(&info.origin, rpar_sdk::Origin::Data { path } if path.ends_with("robots/ur5/robot.urdf")), "{:?}", info.origin);
+    assert!(registry.info("robot/scorbot-er7").is_some_and(|i| matches!(i.origin, rpar_sdk::Origin::Builtin { .. })));
+    let robot = registry.create::<rpar_sdk::registry::RobotKind>("robot/ur5", &Default::default()).expect("creates");
+    assert_eq!(robot.dof(), 6);
+    let _ = std::fs::remove_dir_all(dir);
 }
