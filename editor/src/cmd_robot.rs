@@ -18,6 +18,34 @@ pub struct RobotArgs {
     /// Option of the robot provider, `KEY=VALUE` (repeatable).
     #[arg(long = "option", value_name = "KEY=VALUE", global = true)]
     pub options: Vec<String>,
+    /// URDF trees: the link the planned chain ends at (option `tip`).
+    #[arg(long, value_name = "LINK", global = true)]
+    pub tip: Option<String>,
+    /// Hold a joint at a value instead of planning it, rad or m (option `lock`; repeatable).
+    #[arg(long = "lock", value_name = "JOINT=VALUE", global = true, allow_hyphen_values = true)]
+    pub locks: Vec<String>,
+    /// A ROS package's folder for `package://NAME/…` meshes (option `packages`; repeatable).
+    #[arg(long = "package", value_name = "NAME=DIR", global = true)]
+    pub packages: Vec<String>,
+}
+
+impl RobotArgs {
+    /// `--option`s with `--tip`, `--lock` and `--package` folded in as the
+    /// robot options `tip`, `lock` and `packages`.
+    fn config(&self) -> Result<rpar_sdk::ProviderConfig, String> {
+        let mut config = crate::resolve::options_for(&self.options, ProviderKind::Robot, ProviderKind::Robot)?;
+        if let Some(tip) = &self.tip {
+            config = config.with("tip", tip);
+        }
+        for (key, values) in [("lock", &self.locks), ("packages", &self.packages)] {
+            if values.is_empty() {
+                continue;
+            }
+            let joined = config.get(key).into_iter().map(str::to_owned).chain(values.iter().cloned()).collect::<Vec<_>>().join(";");
+            config = config.with(key, &joined);
+        }
+        Ok(config)
+    }
 }
 
 /// Robot subcommands. ROBOT is a robot provider id (`robot/scorbot-er7`),
@@ -90,7 +118,7 @@ struct IkJson {
 
 /// Runs a robot subcommand; the JSON result on success, a message on failure.
 pub fn run(args: &RobotArgs, registry: &Registry) -> Result<String, String> {
-    let config = crate::resolve::options_for(&args.options, ProviderKind::Robot, ProviderKind::Robot)?;
+    let config = args.config()?;
     let load = |spec: &str| crate::resolve::robot(registry, spec, config.clone());
     match &args.command {
         RobotCommand::Info { robot } => json(&load(robot)?.describe()),

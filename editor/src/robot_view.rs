@@ -72,7 +72,12 @@ fn spawn_link_meshes(
         return;
     };
     config.0.clear();
-    for geometry in robot.collision_geometry() {
+    for warning in robot.describe().warnings {
+        warn!("robot {}: {warning}", robot.name());
+    }
+    // The display shapes (a URDF's <visual> meshes); collision checks use
+    // the collision shapes, which may be coarser.
+    for geometry in robot.visual_geometry() {
         let Some((mesh, axis_fix)) = shape_mesh(&geometry.shape) else {
             warn!("link {}: shape cannot be drawn", geometry.link);
             continue;

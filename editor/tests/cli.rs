@@ -182,6 +182,42 @@ mod robot {
         assert_eq!(robot["default"], "robot/scorbot-er7");
     }
 
+    /// A URDF tree from a package folder: `--package`, `--tip` and `--lock`
+    /// reach the robot provider; without a tip the leaves are listed; the
+    /// shipped UR5 is a data provider.
+    #[test]
+    fn tree_flags_choose_the_chain() {
+        let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli-panda");
+        let _ = std::fs::remove_dir_all(&dir);
+        let desc = dir.join("robots/panda_description");
+        std::fs::create_dir_all(desc.join("meshes/collision")).expect("dirs");
+        let stl = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\nvertex 0 0.1 0\nendloop\nendfacet\nendsolid t\n";
+        for link in ["link0", "link1", "link2", "link3", "link4", "link5", "link6", "link7"] {
+            std::fs::write(desc.join(format!("meshes/collision/{link}.stl")), stl).expect("stl");
+        }
+        let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../plugins/robot-serial/tests/data/panda-like.urdf");
+        let package = format!("example-robot-data={}", dir.display());
+        let info = json(&["robot", "info", urdf, "--package", &package, "--tip", "panda_hand_tcp", "--lock", "panda_finger_joint1=0.02"]);
+        assert_eq!(info["dof"].as_u64(), Some(7));
+        assert_eq!(info["shapes"].as_u64(), Some(11), "8 collision meshes, the hand's and the fingers' boxes");
+        // The COLLADA visuals are not in the folder: warnings, placeholders.
+        let warnings = info["warnings"].as_array().expect("warnings");
+        assert_eq!(warnings.len(), 9, "{warnings:?}");
+        assert!(warnings[0].as_str().is_some_and(|w| w.contains("link0.dae") && w.contains("placeholder")), "{warnings:?}");
+        let out = rpar().args(["robot", "info", urdf, "--package", &package]).output().expect("run rpar");
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("panda_hand_tcp") && err.contains("--tip"), "{err}");
+        let out = rpar().args(["robot", "info", urdf, "--package", &package, "--tip", "panda_hand_tcp", "--lock", "panda_finger_joint1=1"]).output().expect("run rpar");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("outside the joint's range"), "{}", String::from_utf8_lossy(&out.stderr));
+        let ur5 = json(&["robot", "info", "ur5"]);
+        assert_eq!((ur5["dof"].as_u64(), ur5["source"].as_str()), (Some(6), Some("urdf")));
+        let plugins = json(&["plugins", "--json"]);
+        let text = plugins.to_string();
+        assert!(text.contains("robot/ur5") && text.contains("robots/ur5/robot.ron"), "{text}");
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
     #[test]
     fn info_fk_and_ik_agree() {
         let info = json(&["robot", "info", "scorbot-er7"]);

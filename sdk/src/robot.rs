@@ -198,8 +198,15 @@ pub struct RobotDescription {
     pub analytic_ik: bool,
     /// `T_B_E` at the home configuration: translation (m), quaternion `[w, x, y, z]`.
     pub home_end_effector: ([f64; 3], [f64; 4]),
-    /// Number of collision/display shapes.
+    /// Number of collision shapes.
     pub shapes: usize,
+    /// Number of display shapes ([`RobotModel::visual_geometry`]).
+    #[serde(default)]
+    pub visual_shapes: usize,
+    /// What loading the model noticed but got past (a missing visual mesh
+    /// drawn as a placeholder, …), each naming the element concerned.
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 /// A robot's kinematics, dynamics, limits and geometry.
@@ -283,8 +290,14 @@ pub trait RobotModel: Send + Sync {
         tau: &mut [f64],
     ) -> Result<(), RobotError>;
 
-    /// Per-link collision and display shapes.
+    /// Per-link collision shapes: what the collision checks use.
     fn collision_geometry(&self) -> Vec<LinkGeometry>;
+
+    /// Per-link display shapes: what the editor draws (a URDF's `<visual>`
+    /// elements). Default: the collision shapes.
+    fn visual_geometry(&self) -> Vec<LinkGeometry> {
+        self.collision_geometry()
+    }
 
     /// Program exporters this robot provides (ACL, URScript, …).
     fn exporters(&self) -> Vec<Box<dyn Exporter>> {
@@ -373,6 +386,8 @@ pub trait RobotModel: Send + Sync {
             analytic_ik: false,
             home_end_effector: ([t.x, t.y, t.z], [q.w, q.i, q.j, q.k]),
             shapes: self.collision_geometry().len(),
+            visual_shapes: self.visual_geometry().len(),
+            warnings: Vec::new(),
         }
     }
 

@@ -157,8 +157,12 @@ pub struct Chain {
     pub gravity: Vector3<f64>,
     /// Joint limits.
     pub limits: Limits,
-    /// Shapes per link, offsets in the *reported* link frames (0 = base, in B).
+    /// Collision shapes per link, offsets in the *reported* link frames (0 = base, in B).
     pub geometry: Vec<LinkGeometry>,
+    /// Display shapes, as `geometry`; empty: draw the collision shapes.
+    pub visuals: Vec<LinkGeometry>,
+    /// What loading noticed but got past (e.g. a visual mesh drawn as a placeholder).
+    pub warnings: Vec<String>,
 }
 
 impl Chain {
@@ -204,7 +208,7 @@ impl Chain {
                 return Err(ModelError::invalid(loc, "friction coefficients must be finite and ≥ 0"));
             }
         }
-        for g in &self.geometry {
+        for g in self.geometry.iter().chain(&self.visuals) {
             if g.link > n {
                 return Err(ModelError::invalid("geometry", format!("link index {} > {n}", g.link)));
             }

@@ -378,6 +378,8 @@ impl DhRobotFile {
             gravity: Vector3::new(g[0], g[1], g[2]),
             limits,
             geometry,
+            visuals: Vec::new(),
+            warnings: Vec::new(),
         };
         chain.validate()?;
         Ok(chain)

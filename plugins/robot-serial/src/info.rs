@@ -61,6 +61,10 @@ pub fn load_robot_with(spec: &str, assets_root: &Path, options: &UrdfOptions) ->
     if is_urdf {
         return SerialRobot::load_urdf_with(&path, options);
     }
+    let text = std::fs::read_to_string(&path).map_err(|source| ModelError::Io { path: path.clone(), source })?;
+    if crate::urdf_robot_file::is_urdf_robot(&text) {
+        return SerialRobot::load_urdf_robot_file(&path, options);
+    }
     if options.tip.is_some() || !options.locks.is_empty() {
         return Err(ModelError::invalid(path.display().to_string(), "`tip` and `lock` apply to URDF robots; a D-H robot.ron is one serial chain"));
     }
@@ -108,5 +112,7 @@ pub fn describe(robot: &SerialRobot) -> RobotDescription {
         analytic_ik: robot.five_dof_arm().is_some(),
         home_end_effector: ([t.x, t.y, t.z], [q.w, q.i, q.j, q.k]),
         shapes: c.geometry.len(),
+        visual_shapes: if c.visuals.is_empty() { c.geometry.len() } else { c.visuals.len() },
+        warnings: c.warnings.clone(),
     }
 }

@@ -41,6 +41,7 @@ pub mod rnea;
 pub mod stl;
 pub mod tf;
 pub mod urdf;
+pub mod urdf_robot_file;
 pub mod workspace;
 pub mod wrist;
 

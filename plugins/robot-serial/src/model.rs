@@ -40,6 +40,10 @@ pub struct SerialRobot {
     source: ModelSource,
     /// The file the model was read from, if any.
     file: Option<PathBuf>,
+    /// Controller gains a `UrdfRobot` file suggests (a D-H file keeps its own).
+    gains: Option<rpar_sdk::ControllerGains>,
+    /// The sampled workspace cue of a chain without the closed-form fan, made on first use.
+    sampled_workspace: std::sync::OnceLock<crate::workspace::SampledWorkspace>,
 }
 
 impl SerialRobot {
@@ -68,7 +72,39 @@ impl SerialRobot {
             arm_chain,
             source,
             file,
+            gains: None,
+            sampled_workspace: std::sync::OnceLock::new(),
         })
+    }
+
+    /// Loads a `UrdfRobot(…)` `robot.ron` ([`crate::urdf_robot_file`]):
+    /// its URDF with the file's tip, locks and packages (`overrides` first),
+    /// then its rotor inertias and controller gains.
+    pub fn load_urdf_robot_file(path: &Path, overrides: &urdf::UrdfOptions) -> Result<Self, ModelError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { path: path.to_owned(), source })?;
+        let file = crate::urdf_robot_file::UrdfRobotFile::from_ron(&text, &path.display().to_string())?;
+        let folder = path.parent().map(Path::to_owned).unwrap_or_else(|| PathBuf::from("."));
+        let (urdf_path, options) = file.options(&folder, overrides);
+        let mut chain = urdf::load_urdf_file_with(&urdf_path, &options)?;
+        let n = chain.dof();
+        let loc = path.display().to_string();
+        if !file.rotor_inertia_kgm2.is_empty() {
+            if file.rotor_inertia_kgm2.len() != n {
+                return Err(ModelError::invalid(loc, format!("rotor_inertia_kgm2 has {} entries for {n} planned joints", file.rotor_inertia_kgm2.len())));
+            }
+            for (e, v) in chain.elements.iter_mut().zip(&file.rotor_inertia_kgm2) {
+                e.rotor_inertia = *v;
+            }
+        }
+        if let Some(g) = &file.controller
+            && !g.fits(n)
+        {
+            return Err(ModelError::invalid(loc, format!("controller gains must be {n} finite, non-negative kp and kd")));
+        }
+        let mut robot = Self::from_chain(chain, ModelSource::Urdf(urdf_path))?;
+        robot.gains = file.controller;
+        robot.file = Some(path.to_owned());
+        Ok(robot)
     }
 
     /// From a D-H description.
@@ -182,11 +218,15 @@ impl SerialRobot {
         wrist::reduce_pose(target, &self.arm_chain().base, arm.delta * k1)
     }
 
-    /// The §3.3.5 workspace fan at height `z` (m, in B), for a Scorbot-type arm
-    /// (181 samples per joint, 1° steps for the Scorbot: radii within ~1 mm).
+    /// The §3.3.5 workspace fan at height `z` (m, in B): in closed form for a
+    /// Scorbot-type arm (181 samples per joint, 1° steps for the Scorbot:
+    /// radii within ~1 mm), sampled for any other chain
+    /// ([`crate::workspace::SampledWorkspace`], made once per robot).
     pub fn workspace_fan(&self, z: f64) -> Option<WorkspaceFan> {
-        self.arm?;
-        crate::workspace::workspace_fan(&self.chain, z, 181)
+        if self.arm.is_some() {
+            return crate::workspace::workspace_fan(&self.chain, z, 181);
+        }
+        self.sampled_workspace.get_or_init(|| crate::workspace::SampledWorkspace::new(&self.chain)).fan(z)
     }
 
     fn check3(&self, q: &[f64], qd: &[f64], qdd: &[f64]) -> Result<(), RobotError> {
@@ -328,6 +368,11 @@ impl RobotModel for SerialRobot {
         self.chain.geometry.clone()
     }
 
+    /// A URDF's `<visual>` shapes; the collision shapes for a D-H model.
+    fn visual_geometry(&self) -> Vec<LinkGeometry> {
+        if self.chain.visuals.is_empty() { self.chain.geometry.clone() } else { self.chain.visuals.clone() }
+    }
+
     fn workspace_fan(&self, z: f64) -> Option<rpar_sdk::robot::WorkspaceFan> {
         SerialRobot::workspace_fan(self, z)
     }
@@ -391,11 +436,11 @@ impl RobotModel for SerialRobot {
         }
     }
 
-    /// The `controller` gains of a D-H `robot.ron`, when they fit the chain.
+    /// The `controller` gains of a D-H or `UrdfRobot` `robot.ron`, when they fit the chain.
     fn default_gains(&self) -> Option<rpar_sdk::ControllerGains> {
         match &self.source {
             ModelSource::Dh(f) => f.controller.clone().filter(|g| g.fits(self.chain.dof())),
-            _ => None,
+            _ => self.gains.clone().filter(|g| g.fits(self.chain.dof())),
         }
     }
 

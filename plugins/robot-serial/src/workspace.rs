@@ -114,3 +114,79 @@ fn tf_frames(tfs: &[Tf], chain: &Chain, q: &[f64; 5], out: &mut [Tf; 6]) {
     }
     out[5] = t.mul(&tfs[6]);
 }
+
+/// The workspace cue of any chain, sampled: TCP positions of `SAMPLES`
+/// configurations spread over the joint ranges (deterministic), computed
+/// once per robot; [`SampledWorkspace::fan`] reads a fan off the samples in
+/// a height band. Radii are inner bounds of the true region (r_max a few
+/// centimetres short, r_min a few long, for a 6-axis arm); the base-angle
+/// range is the first joint's when it turns about the vertical through the
+/// base, else the sampled azimuths'.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampledWorkspace {
+    points: Vec<[f64; 3]>,
+    /// The vertical axis the radii are measured from (x, y in B).
+    axis: [f64; 2],
+    /// Half-height of the band a fan collects samples from (m).
+    band: f64,
+    /// The first joint's range when it is a vertical revolute axis.
+    yaw_range: Option<(f64, f64)>,
+}
+
+/// Configurations sampled by [`SampledWorkspace::new`].
+pub const SAMPLES: usize = 20_000;
+
+impl SampledWorkspace {
+    /// Samples `chain` (`SAMPLES` configurations, a low-discrepancy sequence).
+    pub fn new(chain: &Chain) -> Self {
+        let n = chain.dof();
+        let lim = chain.limits.joints();
+        let mut points = Vec::with_capacity(SAMPLES);
+        let mut q = vec![0.0; n];
+        // Additive recurrence with the generalised golden ratio (Roberts' R_n sequence).
+        let phi = (0..30).fold(2.0f64, |x, _| (1.0 + x).powf(1.0 / (n as f64 + 1.0)));
+        let alpha: Vec<f64> = (0..n).map(|j| (1.0 / phi).powi(j as i32 + 1)).collect();
+        for k in 0..SAMPLES {
+            for j in 0..n {
+                let u = (0.5 + alpha[j] * k as f64).fract();
+                q[j] = lim[j].position_min + u * (lim[j].position_max - lim[j].position_min);
+            }
+            points.push(crate::kinematics::end_effector_tf(chain, &q).p);
+        }
+        let first = chain.base * chain.elements[0].origin;
+        let axis_b = first.rotation * chain.elements[0].axis.into_inner();
+        let vertical = axis_b.z.abs() > 1.0 - 1e-9 && chain.elements[0].kind == crate::chain::JointKind::Revolute;
+        let (zmin, zmax) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p[2]), b.max(p[2])));
+        Self {
+            axis: [first.translation.vector.x, first.translation.vector.y],
+            band: ((zmax - zmin) / 40.0).max(0.01),
+            yaw_range: vertical.then(|| (lim[0].position_min, lim[0].position_max)),
+            points,
+        }
+    }
+
+    /// The fan at height `z` (m, in B); `None` when no sample lies near it.
+    pub fn fan(&self, z: f64) -> Option<WorkspaceFan> {
+        if !z.is_finite() {
+            return None;
+        }
+        let (mut r_min, mut r_max) = (f64::INFINITY, f64::NEG_INFINITY);
+        let (mut a_min, mut a_max) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut count = 0;
+        for p in self.points.iter().filter(|p| (p[2] - z).abs() <= self.band) {
+            let (dx, dy) = (p[0] - self.axis[0], p[1] - self.axis[1]);
+            let r = dx.hypot(dy);
+            r_min = r_min.min(r);
+            r_max = r_max.max(r);
+            let a = dy.atan2(dx);
+            a_min = a_min.min(a);
+            a_max = a_max.max(a);
+            count += 1;
+        }
+        if count < 3 {
+            return None;
+        }
+        let (angle_min, angle_max) = self.yaw_range.unwrap_or((a_min, a_max));
+        Some(WorkspaceFan { z, r_min, r_max, angle_min, angle_max })
+    }
+}

@@ -201,3 +201,29 @@ fn workspace_fan_bounds_every_sampled_tcp() {
     assert!(hits > 20, "{hits}");
     assert!(r.workspace_fan(5.0).is_none());
 }
+
+#[test]
+fn sampled_workspace_fan_covers_6_and_7_axis_arms() {
+    // The cue is read off 20 000 samples: fresh random configurations' TCPs
+    // must fall inside the fan at their height, to within 5 cm (the sampled
+    // boundary's shortfall), in at least 98 % of cases; r_max never exceeds
+    // the arm's length.
+    for robot in [common::ur5(), common::panda_like(0.02)] {
+        let mut g = rng(61);
+        let mut inside = 0;
+        let trials = 2000;
+        for _ in 0..trials {
+            let q = random_q(&robot, &mut g);
+            let p = robot.fk(&q).expect("fk").end_effector.translation.vector;
+            let fan = robot.workspace_fan(p.z).expect("a fan at a reached height");
+            let r = p.x.hypot(p.y);
+            assert!(fan.r_min <= fan.r_max && fan.r_max < 1.3, "{fan:?}");
+            inside += usize::from(r >= fan.r_min - 0.05 && r <= fan.r_max + 0.05);
+        }
+        assert!(inside * 100 >= trials * 98, "{}: {inside}/{trials} inside", robot.name());
+        assert!(robot.workspace_fan(5.0).is_none(), "nothing at 5 m");
+        // A vertical first joint gives the base angle range.
+        let fan = robot.workspace_fan(0.3).expect("fan");
+        assert_eq!((fan.angle_min, fan.angle_max), (robot.limits().joints()[0].position_min, robot.limits().joints()[0].position_max));
+    }
+}

@@ -363,9 +363,41 @@ fn robot_folders_and_urdfs_become_data_providers() {
         r
     };
     let info = registry.info("robot/ur5").expect("robot/ur5 registered");
-    assert!(matches!(&info.origin, rpar_sdk::Origin::Data { path } if path.ends_with("robots/ur5/robot.urdf")), "{:?}", info.origin);
+    assert!(matches!(&info.origin, rpar_sdk::Origin::Data { path } if path.ends_with("robots/ur5/robot.ron")), "{:?}", info.origin);
     assert!(registry.info("robot/scorbot-er7").is_some_and(|i| matches!(i.origin, rpar_sdk::Origin::Builtin { .. })));
     let robot = registry.create::<rpar_sdk::registry::RobotKind>("robot/ur5", &Default::default()).expect("creates");
     assert_eq!(robot.dof(), 6);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_urdf_robot_file_adds_tip_locks_rotor_inertia_and_gains() {
+    use rpar_robot_serial::urdf_robot_file::is_urdf_robot;
+    use rpar_sdk::RobotModel;
+    let ur5 = rpar_robot_serial::load_robot("ur5", &repo_assets_root()).expect("ur5");
+    assert!(ur5.file().is_some_and(|f| f.ends_with("ur5/robot.ron")));
+    assert_eq!(ur5.default_gains().expect("gains").kp.len(), 6);
+    assert!(is_urdf_robot("// c\n/* d */ UrdfRobot(urdf: \"x\")") && !is_urdf_robot("DhRobotFile(name: \"UrdfRobot\")"));
+    let dir = std::env::temp_dir().join(format!("rpar-urdf-robot-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    std::fs::copy(repo_assets_root().join("robots/ur5/robot.urdf"), dir.join("arm.urdf")).expect("copy");
+    let write = |body: &str| std::fs::write(dir.join("robot.ron"), format!("UrdfRobot(urdf: \"arm.urdf\", {body})")).expect("write");
+    write("locks: {\"wrist_3_joint\": 0.5}, rotor_inertia_kgm2: [0.5, 0.5, 0.5, 0.1, 0.1]");
+    let r = rpar_robot_serial::load_robot(dir.to_str().expect("utf-8"), &repo_assets_root()).expect("loads");
+    assert_eq!(r.dof(), 5);
+    let m = r.mass_matrix(&[0.0; 5]).expect("M");
+    let bare = rpar_robot_serial::SerialRobot::load_urdf_with(&dir.join("arm.urdf"), &rpar_robot_serial::urdf::UrdfOptions { locks: vec![("wrist_3_joint".into(), 0.5)], ..Default::default() }).expect("bare");
+    let m0 = bare.mass_matrix(&[0.0; 5]).expect("M");
+    assert!(((m[(0, 0)] - m0[(0, 0)]) - 0.5).abs() < 1e-12 && ((m[(4, 4)] - m0[(4, 4)]) - 0.1).abs() < 1e-12);
+    write("rotor_inertia_kgm2: [0.5]");
+    let e = rpar_robot_serial::load_robot(dir.to_str().expect("utf-8"), &repo_assets_root()).expect_err("wrong count").to_string();
+    assert!(e.contains("rotor_inertia_kgm2") && e.contains("6 planned joints"), "{e}");
+    write("tip: Some(\"nope\")");
+    let e = rpar_robot_serial::load_robot(dir.to_str().expect("utf-8"), &repo_assets_root()).expect_err("bad tip").to_string();
+    assert!(e.contains("nope"), "{e}");
+    write("colour: 3");
+    let e = rpar_robot_serial::load_robot(dir.to_str().expect("utf-8"), &repo_assets_root()).expect_err("unknown field").to_string();
+    assert!(e.contains("robot.ron:1:") && e.contains("colour"), "{e}");
     let _ = std::fs::remove_dir_all(dir);
 }

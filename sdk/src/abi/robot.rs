@@ -47,6 +47,7 @@ pub enum RobotCall {
     MassMatrix(Vec<f64>),
     ForwardDynamics(Vec<f64>, Vec<f64>, Vec<f64>),
     PathDynamics(Vec<f64>, Vec<f64>, Vec<f64>),
+    VisualGeometry,
 }
 
 /// An [`ExportRequest`] as owned data.
@@ -111,6 +112,7 @@ impl Serve for RobotServer {
                 Answer::value(&robot.rnea(&q, &qd, &qdd, terms, &mut tau).map(|()| tau))
             }
             RobotCall::CollisionGeometry => Answer::value(&robot.collision_geometry()),
+            RobotCall::VisualGeometry => Answer::value(&robot.visual_geometry()),
             RobotCall::Exporters => {
                 let list: Vec<(String, String)> = robot.exporters().iter().map(|e| (e.format().to_owned(), e.file_extension().to_owned())).collect();
                 Answer::value(&list)
@@ -288,6 +290,10 @@ impl RobotModel for RemoteRobot {
         self.ask("collision_geometry", RobotCall::CollisionGeometry).unwrap_or_default()
     }
 
+    fn visual_geometry(&self) -> Vec<LinkGeometry> {
+        self.ask("visual_geometry", RobotCall::VisualGeometry).unwrap_or_default()
+    }
+
     fn exporters(&self) -> Vec<Box<dyn Exporter>> {
         if self.lent {
             return Vec::new();
@@ -346,6 +352,8 @@ impl RobotModel for RemoteRobot {
             analytic_ik: false,
             home_end_effector: ([0.0; 3], [1.0, 0.0, 0.0, 0.0]),
             shapes: 0,
+            visual_shapes: 0,
+            warnings: vec!["the plugin's describe call failed".into()],
         })
     }
 

@@ -20,8 +20,12 @@
 //!   one, the flange is a link named `flange` or `tool0` in the last body's
 //!   fixed subtree (else the last body frame), the tool a link named `tcp`
 //!   below it (else identity).
-//! - Shapes: `<collision>` elements of a link, or its `<visual>` ones if it
-//!   has none. Boxes, cylinders, spheres, capsules and meshes (`scale` applied).
+//! - Shapes: collision checks use a link's `<collision>` elements (its
+//!   `<visual>` ones if it has none), the editor draws its `<visual>` ones
+//!   (else the collision ones). Boxes, cylinders, spheres, capsules and
+//!   meshes (`scale` applied). A visual mesh that is missing or unreadable is
+//!   a warning ([`Chain::warnings`]) and a placeholder sphere; a collision
+//!   mesh must load, and no mesh ever enters kinematics or dynamics.
 //! - Mesh paths: `package://NAME/…` is resolved as ROS does (explicit map,
 //!   the URDF's own package, `ROS_PACKAGE_PATH`, `AMENT_PREFIX_PATH`, then
 //!   the robot folder: see [`crate::packages`]); relative, `file://` and
@@ -187,7 +191,7 @@ impl Builder<'_> {
 
         let mut elements: Vec<Element> = Vec::new();
         let mut limits = Vec::new();
-        let mut geometry = Vec::new();
+        let mut geometry = Shapes::default();
         let mut base = Isometry3::identity();
         let mut body_root: &str = tree.root;
         let mut body = 0usize;
@@ -291,62 +295,97 @@ impl Builder<'_> {
             tool,
             gravity: Vector3::new(0.0, 0.0, -9.81),
             limits,
-            geometry,
+            geometry: geometry.collision,
+            visuals: geometry.visual,
+            warnings: geometry.warnings,
         };
         chain.validate().map_err(|e| self.err("robot", e.to_string()))?;
         Ok(chain)
     }
 
-    fn shapes(&self, link: &urdf_rs::Link, body: usize, t: &Isometry3<f64>, out: &mut Vec<LinkGeometry>) -> Result<(), ModelError> {
-        let items: Vec<(&urdf_rs::Pose, &urdf_rs::Geometry)> = if link.collision.is_empty() {
-            link.visual.iter().map(|v| (&v.origin, &v.geometry)).collect()
-        } else {
-            link.collision.iter().map(|c| (&c.origin, &c.geometry)).collect()
-        };
-        let loc = || format!("link {:?}", link.name);
-        for (origin, g) in items {
-            let positive = |v: f64| v.is_finite() && v > 0.0;
-            let shape = match g {
-                urdf_rs::Geometry::Box { size } => {
-                    if !size.0.iter().all(|v| positive(*v)) {
-                        return Err(self.err(loc(), "<box size> must be positive"));
-                    }
-                    LinkShape::Cuboid { half_extents: Vector3::from(size.0) * 0.5 }
+    /// The collision shapes (`<collision>`, else `<visual>`) and the display
+    /// shapes (`<visual>`, else `<collision>`) of `link`, on body `body` at
+    /// `T_body_link = t`. A visual mesh that is missing or unreadable is a
+    /// warning and a placeholder sphere; a collision mesh is never guessed.
+    fn shapes(&self, link: &urdf_rs::Link, body: usize, t: &Isometry3<f64>, out: &mut Shapes) -> Result<(), ModelError> {
+        let collisions: Vec<(&urdf_rs::Pose, &urdf_rs::Geometry)> = link.collision.iter().map(|c| (&c.origin, &c.geometry)).collect();
+        let visuals: Vec<(&urdf_rs::Pose, &urdf_rs::Geometry)> = link.visual.iter().map(|v| (&v.origin, &v.geometry)).collect();
+        let first_collision = out.collision.len();
+        for (origin, g) in if collisions.is_empty() { &visuals } else { &collisions } {
+            let shape = self.shape(&link.name, g)?;
+            out.collision.push(LinkGeometry { link: body, offset: t * pose_iso(origin), shape });
+        }
+        if visuals.is_empty() {
+            let copies: Vec<LinkGeometry> = out.collision[first_collision..].to_vec();
+            out.visual.extend(copies);
+            return Ok(());
+        }
+        for (origin, g) in visuals {
+            let shape = match self.shape(&link.name, g) {
+                Ok(shape) => shape,
+                Err(e @ (ModelError::Io { .. } | ModelError::Mesh { .. } | ModelError::Stl { .. } | ModelError::UnresolvedPackage { .. })) => {
+                    out.warnings.push(format!("link {:?}: visual mesh not drawn ({e}); a placeholder sphere stands in", link.name));
+                    LinkShape::Sphere { radius: PLACEHOLDER_RADIUS }
                 }
-                urdf_rs::Geometry::Cylinder { radius, length } | urdf_rs::Geometry::Capsule { radius, length } => {
-                    if !(positive(*radius) && positive(*length)) {
-                        return Err(self.err(loc(), "cylinder/capsule radius and length must be positive"));
-                    }
-                    if matches!(g, urdf_rs::Geometry::Cylinder { .. }) {
-                        LinkShape::Cylinder { radius: *radius, half_height: length * 0.5 }
-                    } else {
-                        LinkShape::Capsule { radius: *radius, half_height: length * 0.5 }
-                    }
-                }
-                urdf_rs::Geometry::Sphere { radius } => {
-                    if !positive(*radius) {
-                        return Err(self.err(loc(), "sphere radius must be positive"));
-                    }
-                    LinkShape::Sphere { radius: *radius }
-                }
-                urdf_rs::Geometry::Mesh { filename, scale } => {
-                    let resolver = self.resolver.ok_or_else(|| self.err(loc(), format!("mesh {filename:?} cannot be resolved without a robot folder")))?;
-                    let path = resolver.resolve(filename)?;
-                    let mesh = read_mesh(&path)?;
-                    let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-                    if !s.iter().all(|v| v.is_finite()) {
-                        return Err(self.err(loc(), "mesh scale is not finite"));
-                    }
-                    LinkShape::Mesh {
-                        vertices: mesh.vertices.iter().map(|v| [v[0] * s[0], v[1] * s[1], v[2] * s[2]]).collect(),
-                        triangles: mesh.triangles,
-                    }
-                }
+                Err(e) => return Err(e),
             };
-            out.push(LinkGeometry { link: body, offset: t * pose_iso(origin), shape });
+            out.visual.push(LinkGeometry { link: body, offset: t * pose_iso(origin), shape });
         }
         Ok(())
     }
+
+    fn shape(&self, link: &str, g: &urdf_rs::Geometry) -> Result<LinkShape, ModelError> {
+        let loc = || format!("link {link:?}");
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        Ok(match g {
+            urdf_rs::Geometry::Box { size } => {
+                if !size.0.iter().all(|v| positive(*v)) {
+                    return Err(self.err(loc(), "<box size> must be positive"));
+                }
+                LinkShape::Cuboid { half_extents: Vector3::from(size.0) * 0.5 }
+            }
+            urdf_rs::Geometry::Cylinder { radius, length } | urdf_rs::Geometry::Capsule { radius, length } => {
+                if !(positive(*radius) && positive(*length)) {
+                    return Err(self.err(loc(), "cylinder/capsule radius and length must be positive"));
+                }
+                if matches!(g, urdf_rs::Geometry::Cylinder { .. }) {
+                    LinkShape::Cylinder { radius: *radius, half_height: length * 0.5 }
+                } else {
+                    LinkShape::Capsule { radius: *radius, half_height: length * 0.5 }
+                }
+            }
+            urdf_rs::Geometry::Sphere { radius } => {
+                if !positive(*radius) {
+                    return Err(self.err(loc(), "sphere radius must be positive"));
+                }
+                LinkShape::Sphere { radius: *radius }
+            }
+            urdf_rs::Geometry::Mesh { filename, scale } => {
+                let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
+                if !s.iter().all(|v| v.is_finite()) {
+                    return Err(self.err(loc(), "mesh scale is not finite"));
+                }
+                let resolver = self.resolver.ok_or_else(|| self.err(loc(), format!("mesh {filename:?} cannot be resolved without a robot folder")))?;
+                let path = resolver.resolve(filename)?;
+                let mesh = read_mesh(&path)?;
+                LinkShape::Mesh {
+                    vertices: mesh.vertices.iter().map(|v| [v[0] * s[0], v[1] * s[1], v[2] * s[2]]).collect(),
+                    triangles: mesh.triangles,
+                }
+            }
+        })
+    }
+}
+
+/// Radius of the sphere drawn for a visual mesh that could not be read (m).
+pub const PLACEHOLDER_RADIUS: f64 = 0.03;
+
+/// The shapes a URDF import collects.
+#[derive(Default)]
+struct Shapes {
+    collision: Vec<LinkGeometry>,
+    visual: Vec<LinkGeometry>,
+    warnings: Vec<String>,
 }
 
 /// Resolves a URDF mesh `filename` inside the robot folder `root`, without
