@@ -371,6 +371,31 @@ mod pipeline {
         assert!(String::from_utf8_lossy(&run.stderr).contains("robot/scorbot-er7"), "the known robots are listed");
     }
 
+    /// The shipped 6-axis task end to end: the UR5 from its URDF (robot/ur5,
+    /// found as data), numerical IK, TOPP with the URDF's limits, simulation
+    /// with the robot folder's gains, a URScript program.
+    #[test]
+    fn plan_the_ur5_task_to_urscript() {
+        let out = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("plan-ur5");
+        let _ = std::fs::remove_dir_all(&out);
+        let task = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/tasks/ur5-pick-and-place.ron");
+        let run = rpar().args(["plan", task, "--out"]).arg(&out).output().expect("run rpar");
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        assert!(String::from_utf8_lossy(&run.stdout).contains("checks passed"));
+        let report: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).expect("report.json")).expect("JSON");
+        assert_eq!(report["providers"][0], "robot/ur5");
+        assert_eq!(report["checks"]["passed"], true);
+        let duration = report["duration_s"].as_f64().expect("duration");
+        assert!(duration > 0.1 && duration < 10.0, "{duration}");
+        assert_eq!(report["simulation"]["completed"], true, "{}", report["simulation"]);
+        // The limits TOPP used are the URDF's: no joint faster than 3.15 rad/s.
+        assert!(report["max_joint_speed"].as_f64().expect("speed") <= 3.15 * (1.0 + 1e-6));
+        let script = std::fs::read_to_string(out.join("program.script")).expect("URScript");
+        assert!(script.contains("def rpar_trajectory():") && script.contains("servoj(["), "{}", &script[..script.len().min(400)]);
+        let first = script.lines().find(|l| l.trim_start().starts_with("servoj(")).expect("a servoj line");
+        assert_eq!(first.split('[').nth(1).and_then(|r| r.split(']').next()).map(|q| q.split(',').count()), Some(6));
+    }
+
     #[test]
     fn plan_then_export_case_one() {
         let out = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("plan-case1");
