@@ -7,7 +7,7 @@ export CARGO_TARGET_DIR
 CARGO ?= cargo
 XVFB := xvfb-run -a -s "-screen 0 1280x1024x24"
 
-.PHONY: deps build run test test-fast samples clippy doc fmt screenshot fuzz
+.PHONY: deps build run test test-fast samples clippy doc fmt screenshot fuzz study-build study-check
 
 deps:
 	@./scripts/install-deps.sh
@@ -52,3 +52,14 @@ screenshot: build
 # libFuzzer on the robot.ron and URDF parsers, 60 s each (stable toolchain).
 fuzz:
 	./scripts/fuzz.sh 60
+
+# A user-study build (thesis §6.6): a binary that links only the providers
+# PROFILE uses and runs only that profile (`rpar --version` names it), in
+# dist/study/. E.g. make study-build PROFILE=assets/profiles/pick-and-place-condition-1-limited.ron
+study-build: build
+	@test -n "$(PROFILE)" || { echo "usage: make study-build PROFILE=assets/profiles/NAME.ron"; exit 2; }
+	./scripts/study-build.sh build "$(PROFILE)"
+
+# Every shipped profile's restricted feature set still compiles (cargo check).
+study-check: build
+	./scripts/study-build.sh check assets/profiles/*.ron

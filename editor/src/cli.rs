@@ -10,7 +10,7 @@ use serde::Serialize;
 
 /// rpar: robot programming and dynamics-aware trajectory planning in augmented reality.
 #[derive(Parser, Debug)]
-#[command(name = "rpar", version, about, long_about = None)]
+#[command(name = "rpar", version = crate::cmd_study::version(), about, long_about = None)]
 pub struct Cli {
     /// What to do; `edit` when omitted.
     #[command(subcommand)]
@@ -58,6 +58,8 @@ pub enum Command {
     Export(crate::cmd_plan::ExportArgs),
     /// Create a plugin crate (robot, optimizer, interp, mode or tracker) that builds as it is.
     NewPlugin(crate::cmd_new_plugin::NewPluginArgs),
+    /// User studies (thesis §6.6): locked trial sessions, their logs, the report.
+    Study(crate::cmd_study::StudyArgs),
 }
 
 /// Options of `rpar edit`.
@@ -156,7 +158,7 @@ pub struct PluginsArgs {
     pub json: bool,
 }
 
-fn parse_size(s: &str) -> Result<(u32, u32), String> {
+pub(crate) fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s
         .split_once('x')
         .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {s:?}"))?;

@@ -42,6 +42,12 @@ pub struct EditOptions {
 
 /// Runs the editor until the window closes. Returns the app's exit status.
 pub fn run(registry: Arc<Registry>, selection: Selection, options: EditOptions) -> AppExit {
+    build_app(registry, selection, options).run()
+}
+
+/// The editor app, ready to run (a caller may add to it first, e.g. a
+/// study session).
+pub fn build_app(registry: Arc<Registry>, selection: Selection, options: EditOptions) -> App {
     let mut app = App::new();
     app.add_plugins(DefaultPlugins.set(WindowPlugin {
         primary_window: Some(Window {
@@ -79,7 +85,7 @@ pub fn run(registry: Arc<Registry>, selection: Selection, options: EditOptions) 
         })
         .add_systems(Last, take_screenshot);
     }
-    app.run()
+    app
 }
 
 fn empty_egui_pass(mut contexts: bevy_egui::EguiContexts) -> Result {

@@ -22,23 +22,27 @@ use crate::session::SessionPlugin;
 /// The provider id of [`ScriptedProbe`].
 pub const SCRIPTED_PROBE_ID: &str = "tracker/scripted";
 
-/// A probe whose tip (in B, identity orientation) is whatever was set last;
-/// `None`: not seen.
+/// A probe whose tip pose (in B) is whatever was set last; `None`: not seen.
 #[derive(Clone, Default)]
-pub struct ScriptedProbe(pub Arc<Mutex<Option<Point3<f64>>>>);
+pub struct ScriptedProbe(pub Arc<Mutex<Option<Isometry3<f64>>>>);
 
 impl ScriptedProbe {
-    /// Puts the tip at `p`.
+    /// Puts the tip at `p`, identity orientation.
     pub fn set(&self, p: Option<Point3<f64>>) {
-        *self.0.lock().unwrap_or_else(|e| e.into_inner()) = p;
+        self.set_pose(p.map(|p| Isometry3::from_parts(p.coords.into(), UnitQuaternion::identity())));
+    }
+
+    /// Puts the tip at a full pose `T_B_tip`.
+    pub fn set_pose(&self, pose: Option<Isometry3<f64>>) {
+        *self.0.lock().unwrap_or_else(|e| e.into_inner()) = pose;
     }
 }
 
 impl Tracker for ScriptedProbe {
     fn poll(&mut self, now: f64) -> Result<Option<TrackedPose>, TrackerError> {
-        Ok(self.0.lock().unwrap_or_else(|e| e.into_inner()).map(|p| TrackedPose {
+        Ok(self.0.lock().unwrap_or_else(|e| e.into_inner()).map(|iso| TrackedPose {
             stamp: now,
-            tip: Pose::new(Frame::Base, Frame::Tip, Isometry3::from_parts(p.coords.into(), UnitQuaternion::identity())),
+            tip: Pose::new(Frame::Base, Frame::Tip, iso),
             confidence: 1.0,
             stale: false,
         }))

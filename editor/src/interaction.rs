@@ -6,7 +6,7 @@
 //! (built-in or third-party) work without editor changes.
 
 use bevy::prelude::*;
-use rpar_sdk::mode::{ModeContext, ModeResponse};
+use rpar_sdk::mode::{EditState, ModeContext, ModeResponse, ParamValue};
 use rpar_sdk::{ManualInput, ProbeAction, ProbeEvent, TrackedPose, TrackerStatus};
 
 use crate::overlay_view::ActiveOverlay;
@@ -27,6 +27,7 @@ impl Plugin for InteractionPlugin {
             .init_resource::<PendingParameters>()
             .init_resource::<AcceptedParameters>()
             .init_resource::<TrackerFeed>()
+            .init_resource::<EditGateSlot>()
             .init_state::<WorkflowStep>()
             .add_systems(Startup, publish_initial_overlay)
             .add_systems(Update, (manual_probe_input, poll_tracker, keyboard_actions, drive_mode).chain());
@@ -71,6 +72,23 @@ pub struct PendingParameters(pub Vec<(String, rpar_sdk::mode::ParamValue)>);
 /// Parameter changes the mode accepted this frame (time, name, value), for the session.
 #[derive(Resource, Debug, Clone, Default)]
 pub struct AcceptedParameters(pub Vec<(f64, String, rpar_sdk::mode::ParamValue)>);
+
+/// A host-side rule over the user's edits (e.g. a user-study profile).
+/// While an [`EditGateSlot`] holds one, each probe action is first handled
+/// on a copy of the mode ([`InteractionMode::snapshot`]); the gate sees the
+/// edit state before and after, and a refused edit never reaches the mode.
+///
+/// [`InteractionMode::snapshot`]: rpar_sdk::InteractionMode::snapshot
+pub trait EditGate: Send + Sync + 'static {
+    /// `Ok` lets the edit stand; `Err` is the sentence shown to the user.
+    fn review(&mut self, action: ProbeAction, before: &EditState, after: &EditState) -> Result<(), String>;
+    /// `Ok` lets a parameter change through; `Err` says why not.
+    fn review_parameter(&mut self, name: &str, value: &ParamValue) -> Result<(), String>;
+}
+
+/// The active [`EditGate`], if any.
+#[derive(Resource, Default)]
+pub struct EditGateSlot(pub Option<Box<dyn EditGate>>);
 
 /// The editor's key bindings: key (with Ctrl?) → action.
 pub const KEY_BINDINGS: [(KeyCode, bool, ProbeAction, &str); 10] = [
@@ -324,6 +342,7 @@ fn drive_mode(
     mut overlay: ResMut<ActiveOverlay>,
     step: Res<State<WorkflowStep>>,
     mut next_step: ResMut<NextState<WorkflowStep>>,
+    mut gate: ResMut<EditGateSlot>,
 ) {
     let Some(mode) = &providers.mode else {
         pending.0.clear();
@@ -344,6 +363,12 @@ fn drive_mode(
     let mut redraw = false;
     // Parameters first: an action this frame sees the new values.
     for (name, value) in parameters.0.0.drain(..) {
+        if let Some(g) = gate.0.as_mut()
+            && let Err(why) = g.review_parameter(&name, &value)
+        {
+            feedback.last_error = Some(format!("parameter {name}: {why}"));
+            continue;
+        }
         match mode.set_parameter(&name, value.clone()) {
             Ok(()) => {
                 parameters.1.0.push((time.elapsed_secs_f64(), name, value));
@@ -362,6 +387,12 @@ fn drive_mode(
         // Motion is part of the session only while the mode takes it as
         // input (a stroke being recorded), and only if it changed something.
         let motion_counts = action.is_some() || mode.motion_is_input();
+        if let (Some(a), Some(g)) = (action, gate.0.as_mut()) {
+            if let Err(why) = gated(&**mode, g.as_mut(), a, &event, &ctx) {
+                feedback.last_error = Some(format!("{a}: {why}"));
+                continue;
+            }
+        }
         let response = mode.handle(&event, &ctx);
         if motion_counts && matches!(&response, Ok(r) if action.is_some() || *r != ModeResponse::Unchanged) {
             accepted.0.push(event.clone());
@@ -387,6 +418,20 @@ fn drive_mode(
     if step.get().0 != current {
         next_step.set(WorkflowStep(current));
     }
+}
+
+/// Runs `event` on a copy of `mode` and lets `gate` review the edit: `Ok`
+/// apply it (also when the mode refuses it: its own message then shows),
+/// `Err` refused by the gate, with the reason.
+fn gated(mode: &dyn rpar_sdk::InteractionMode, gate: &mut dyn EditGate, action: ProbeAction, event: &ProbeEvent, ctx: &ModeContext<'_>) -> Result<(), String> {
+    let Some(mut copy) = mode.snapshot() else {
+        return Err("this mode cannot be restricted (it gives no snapshot of its state)".into());
+    };
+    let before = mode.edit_state();
+    if copy.handle(event, ctx).is_err() {
+        return Ok(());
+    }
+    gate.review(action, &before, &copy.edit_state())
 }
 
 #[cfg(test)]

@@ -16,6 +16,7 @@ pub mod cues;
 pub mod cmd_new_plugin;
 pub mod cmd_plan;
 pub mod cmd_robot;
+pub mod cmd_study;
 pub mod cmd_topp;
 pub mod cmd_track;
 pub mod edit;
@@ -31,8 +32,12 @@ pub mod replan;
 pub mod resolve;
 pub mod robot_view;
 pub mod session;
+pub mod study;
+pub mod study_panel;
 #[cfg(test)]
 mod session_tests;
+#[cfg(test)]
+mod study_tests;
 pub mod viewport;
 
 pub use providers::{ProviderRegistry, Providers, ProvidersPlugin};

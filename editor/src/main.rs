@@ -7,6 +7,7 @@ use clap::Parser;
 use rpar_editor::assets::assets_root;
 use rpar_editor::builtins::builtin_registry;
 use rpar_editor::cli::{Cli, Command, EditArgs, LibraryListing, edit_selection, edit_task, write_plugin_listing_with};
+use rpar_editor::cmd_study::StudyCommand;
 use rpar_editor::edit::{self, EditOptions};
 
 fn main() -> ExitCode {
@@ -53,6 +54,16 @@ fn main() -> ExitCode {
         Command::Track(args) => report("rpar track", rpar_editor::cmd_track::run(&args, &registry)),
         #[cfg(feature = "tracker-markercube")]
         Command::Calibrate(args) => report("rpar calibrate", rpar_editor::cmd_track::calibrate(&args)),
+        Command::Study(args) => match args.command {
+            StudyCommand::Run(run) => report("rpar study run", rpar_editor::cmd_study::run(&run, registry)),
+            StudyCommand::Report(r) => report("rpar study report", rpar_editor::cmd_study::report(&r)),
+            StudyCommand::Features(f) => report("rpar study features", rpar_editor::cmd_study::features(&f, &registry)),
+        },
+        Command::Edit(_) if rpar_editor::cmd_study::is_study_build() => {
+            let file = rpar_editor::cmd_study::built_profile().map(|p| p.display().to_string()).unwrap_or_default();
+            eprintln!("rpar: this is a study build of {file}; run `rpar study run --participant ID`");
+            ExitCode::from(2)
+        }
         Command::Edit(args) => {
             let selection = match edit_selection(&args, &assets, &registry) {
                 Ok(s) => s,

@@ -4,6 +4,7 @@
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
 use rpar_sdk::{ProviderKind, TrackerStatus};
+use rpar_study::Panel;
 
 use crate::interaction::{KEY_BINDINGS, ModeFeedback, PendingParameters, ProbeState, WorkflowStep};
 
@@ -16,8 +17,21 @@ impl Plugin for PanelsPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<HelpVisible>()
             .add_systems(Update, toggle_help)
-            .add_systems(EguiPrimaryContextPass, (plugin_panel, workflow_panel, help_overlay));
+            .add_systems(
+                EguiPrimaryContextPass,
+                (plugin_panel.run_if(panel_shown(Panel::Plugins)), workflow_panel.run_if(panel_shown(Panel::Workflow)), help_overlay),
+            );
     }
+}
+
+/// The panels a restricted session shows (`None`: every panel), e.g. a
+/// user-study profile's.
+#[derive(Resource, Default, Debug, Clone)]
+pub struct ShownPanels(pub Option<Vec<Panel>>);
+
+/// Run condition: `panel` is shown.
+pub fn panel_shown(panel: Panel) -> impl Fn(Option<Res<ShownPanels>>) -> bool + Clone {
+    move |shown: Option<Res<ShownPanels>>| crate::study::shows(shown.as_deref(), panel)
 }
 
 /// Whether the key-binding help is shown (F1 toggles it).

@@ -22,6 +22,8 @@ use rpar_pipeline::ControlLaw;
 use rpar_sdk::ProbeAction;
 
 use crate::interaction::{ModeFeedback, PendingActions};
+use crate::panels::panel_shown;
+use rpar_study::Panel;
 use crate::plan_view::{Playback, current_outcome};
 use crate::replan::{PlanOutcome, PlanState};
 use crate::session::EditorSession;
@@ -43,9 +45,14 @@ impl Plugin for PlanningPanelsPlugin {
             .add_systems(Update, apply_panel_actions)
             .add_systems(
                 EguiPrimaryContextPass,
-                (session::session_panel, trajectory::trajectory_panel, simulation::simulation_panel, export::export_panel),
+                (
+                    session::session_panel.run_if(panel_shown(Panel::Session)),
+                    trajectory::trajectory_panel.run_if(panel_shown(Panel::Trajectory)),
+                    simulation::simulation_panel.run_if(panel_shown(Panel::Simulation)),
+                    export::export_panel.run_if(panel_shown(Panel::Export)),
+                ),
             );
-        app.init_resource::<robot::RobotPanel>().add_systems(EguiPrimaryContextPass, robot::robot_panel);
+        app.init_resource::<robot::RobotPanel>().add_systems(EguiPrimaryContextPass, robot::robot_panel.run_if(panel_shown(Panel::RobotModel)));
     }
 }
 

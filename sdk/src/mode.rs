@@ -188,6 +188,33 @@ pub struct Parameter {
     pub value: ParamValue,
 }
 
+/// What the user has edited so far, as a host that logs or restricts
+/// edits sees it (a user study: thesis §6.6). A host compares the state
+/// before and after an event to tell a created point from a moved one, or a
+/// defined orientation from a modified one, without knowing the mode.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EditState {
+    /// The control points the user placed, in path order (a mode's fixed
+    /// start and goal are not among them).
+    pub control_points: Vec<Point3<f64>>,
+    /// The end-effector orientation set at each control point, if any
+    /// (same length as `control_points`).
+    pub orientations: Vec<Option<UnitQuaternion<f64>>>,
+}
+
+impl EditState {
+    /// The state a [`PathRequest`] implies: every requested point counts as
+    /// a control point, with the request's orientations.
+    pub fn from_request(request: Option<&PathRequest>) -> Self {
+        let Some(r) = request else { return Self::default() };
+        let orientations = match &r.orientations {
+            Some(o) if o.len() == r.points.len() => o.iter().copied().map(Some).collect(),
+            _ => vec![None; r.points.len()],
+        };
+        Self { control_points: r.points.clone(), orientations }
+    }
+}
+
 /// Why a mode refused a task section (see [`InteractionMode::load_task_section`]).
 ///
 /// Plain data so that a host can point at the place in the task file: the
@@ -339,6 +366,13 @@ pub trait InteractionMode: Send {
     /// (the host samples on its main thread).
     fn snapshot(&self) -> Option<Box<dyn InteractionMode>> {
         None
+    }
+
+    /// The user's edits (control points, orientations), for hosts that log
+    /// or restrict them. Default: read off [`path_request`](Self::path_request)
+    /// (a mode with fixed start and goal points should override it).
+    fn edit_state(&self) -> EditState {
+        EditState::from_request(self.path_request().as_ref())
     }
 
     /// Whether probe motion without an action changes the mode's state now

@@ -8,13 +8,15 @@
 //! SVG plots. Bevy-free: the editor records into it, `rpar study report`
 //! reads it.
 
+pub mod classify;
 pub mod log;
 pub mod profile;
 pub mod report;
 pub mod stats;
 pub mod trial;
 
-pub use log::{Event, Outcome, Questionnaire, ReadLog, Record, TrialLog, read_log};
+pub use classify::classify;
+pub use log::{COMMENTS_QUESTION, RATED_QUESTIONS, YES_NO_QUESTIONS, Event, Outcome, Questionnaire, ReadLog, Record, TrialLog, read_log};
 pub use profile::{LoadedProfile, Operation, Panel, ProfileError, Refusal, StudyProfile, StudyTask};
 pub use report::{Report, report};
 pub use trial::Trial;

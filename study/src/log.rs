@@ -92,12 +92,33 @@ pub enum Outcome {
     },
 }
 
+/// The three yes/no questions of Appendix C, Part II.
+pub const YES_NO_QUESTIONS: [&str; 3] = [
+    "Do you have experience of operating an industrial robot?",
+    "Do you have experience of robot path and task planning (e.g. arc welding, material handling)?",
+    "Have you used any other AR-based system?",
+];
+
+/// The seven rated questions of Appendix C, Part II (1 easy … 5 difficult).
+pub const RATED_QUESTIONS: [&str; 7] = [
+    "Is it easy to understand the probe manipulations that guide the virtual end-effector?",
+    "Is it easy to select control points with the probe?",
+    "Is it easy to modify control points (insert a point into the list, delete one)?",
+    "Is it easy to define the coordinate frame at the first control point?",
+    "Is it easy to select the end-effector orientation at each control point?",
+    "Is it easy to modify the end-effector orientation at a control point of interest?",
+    "Is it easy to learn and use this AR-based system for robot path planning?",
+];
+
+/// The closing free-text question of Appendix C, Part II.
+pub const COMMENTS_QUESTION: &str = "Comments, and suggestions to improve the system (display, interaction device, interaction mechanism)";
+
 /// Appendix C Part II: three yes/no answers, seven 1–5 ratings, comments.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Questionnaire {
     /// The three yes/no questions, in order.
     pub yes_no: [bool; 3],
-    /// The seven ratings, 1 (strongly disagree) … 5 (strongly agree).
+    /// The seven ratings, 1 (easy) … 5 (difficult), as the thesis scored them.
     pub ratings: [u8; 7],
     /// Free comments (empty if none).
     pub comments: String,

@@ -286,6 +286,23 @@ impl StudyProfile {
         }
     }
 
+    /// Whether an edit may stand: every operation it was ([`classify`])
+    /// allowed, and no more control points than the fixed count afterwards.
+    ///
+    /// [`classify`]: crate::classify::classify
+    pub fn check_edit(&self, operations: &[Operation], points_after: usize) -> Result<(), Refusal> {
+        for op in operations {
+            self.check(*op)?;
+        }
+        let adds = operations.iter().any(|o| matches!(o, Operation::CreatePoint | Operation::InsertPoint));
+        match self.control_points {
+            Some(n) if adds && points_after > n => {
+                Err(Refusal { operation: Operation::CreatePoint, reason: format!("This condition uses exactly {n} control points; all {n} are placed") })
+            }
+            _ => Ok(()),
+        }
+    }
+
     /// Whether `panel` is shown.
     pub fn shows(&self, panel: Panel) -> bool {
         self.panels.contains(&panel)
@@ -341,6 +358,11 @@ impl LoadedProfile {
         if !task.is_file() {
             return Err(ProfileError::Invalid { file, field: "task".into(), message: format!("{} is not a file", task.display()) });
         }
-        Ok(Self { profile, file: path.to_owned(), hash: blake3::hash(&bytes).to_hex().to_string(), task })
+        Ok(Self { profile, file: path.to_owned(), hash: content_hash(&bytes), task })
     }
+}
+
+/// BLAKE3 of a profile's bytes, hex: what trial logs and study builds record.
+pub fn content_hash(bytes: &[u8]) -> String {
+    blake3::hash(bytes).to_hex().to_string()
 }

@@ -60,6 +60,43 @@ pub struct Comparison {
     pub wilcoxon: Option<TestResult>,
 }
 
+fn mean_text(m: &Option<MeanSe>, unit: &str) -> String {
+    match m {
+        Some(m) if m.n >= 2 => format!("{:.1} ± {:.1}{unit} (n = {})", m.mean, m.se, m.n),
+        Some(m) => format!("{:.1}{unit} (n = 1)", m.mean),
+        None => "–".into(),
+    }
+}
+
+impl std::fmt::Display for Summary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} condition {}: {} trials, {:.0} % completed, time to completion {}, first-attempt success {:.0} %, collisions {}",
+            self.study_task.slug(),
+            self.condition,
+            self.trials,
+            100.0 * self.completion_rate,
+            mean_text(&self.time_to_completion, " s"),
+            100.0 * self.first_attempt_rate,
+            mean_text(&self.collisions, ""),
+        )
+    }
+}
+
+impl std::fmt::Display for Comparison {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {} paired participants", self.study_task.slug(), self.participants.len())?;
+        if let Some(t) = &self.t_test {
+            write!(f, ", paired t = {:.3} (p = {:.4})", t.statistic, t.p)?;
+        }
+        if let Some(w) = &self.wilcoxon {
+            write!(f, ", Wilcoxon W+ = {:.1} (p = {:.4})", w.statistic, w.p)?;
+        }
+        Ok(())
+    }
+}
+
 /// Everything `rpar study report` computed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Report {

@@ -679,6 +679,12 @@ impl InteractionMode for PathFollowMode {
         }
     }
 
+    /// Every control point (the curve's start and end included: the mode
+    /// places them when creation begins) with its EE rotation, set or not.
+    fn edit_state(&self) -> rpar_sdk::mode::EditState {
+        rpar_sdk::mode::EditState { control_points: self.plan.cps.iter().map(|c| c.p).collect(), orientations: self.plan.rotations.clone() }
+    }
+
     /// The control points (start, interior, end) and their EE rotations,
     /// once every orientation is set. The path itself is the curve model
     /// ([`own_path`](InteractionMode::own_path)), not a fit through these.

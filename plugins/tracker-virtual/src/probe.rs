@@ -23,8 +23,6 @@ pub struct VirtualProbe {
     pub key_speed: f64,
     /// Key rotation speed (rad/s).
     pub key_turn_speed: f64,
-    changed: bool,
-    last_fresh: Option<f64>,
 }
 
 impl VirtualProbe {
@@ -40,8 +38,6 @@ impl VirtualProbe {
             metres_per_wheel: 0.01,
             key_speed: 0.2,
             key_turn_speed: 1.0,
-            changed: true,
-            last_fresh: None,
         }
     }
 
@@ -54,7 +50,6 @@ impl VirtualProbe {
     pub fn apply(&mut self, d: &InputDelta) {
         if d.reset {
             self.pose = self.start;
-            self.changed = true;
             return;
         }
         let fin = |v: f64| if v.is_finite() { v } else { 0.0 };
@@ -76,7 +71,6 @@ impl VirtualProbe {
         if t.norm() > 0.0 || r.angle() > 0.0 {
             // Rotations turn the probe about its tip, in B's axes.
             self.pose = Isometry3::from_parts(Translation3::from(self.pose.translation.vector + t), r * self.pose.rotation);
-            self.changed = true;
         }
     }
 }
@@ -87,20 +81,11 @@ impl Tracker for VirtualProbe {
         true
     }
 
-    /// The probe is always "seen": a pose is fresh when input changed it since
-    /// the last poll (or on the first poll), otherwise it is the same pose, stale.
+    /// The probe is always seen: every poll reports its pose, fresh, whether
+    /// or not input moved it (a probe held still is still tracked; a stale
+    /// pose would make modes refuse every action).
     fn poll(&mut self, now: f64) -> Result<Option<TrackedPose>, TrackerError> {
-        let fresh = self.changed;
-        self.changed = false;
-        if fresh {
-            self.last_fresh = Some(now);
-        }
-        Ok(Some(TrackedPose {
-            stamp: if fresh { now } else { self.last_fresh.unwrap_or(now) },
-            tip: Pose::new(Frame::Base, Frame::Tip, self.pose),
-            confidence: 1.0,
-            stale: !fresh,
-        }))
+        Ok(Some(TrackedPose { stamp: now, tip: Pose::new(Frame::Base, Frame::Tip, self.pose), confidence: 1.0, stale: false }))
     }
 
     fn status(&self) -> TrackerStatus {
@@ -127,5 +112,17 @@ mod manual_input_tests {
         assert!(!after.stale);
         // 0.2 m/s for 0.5 s along +z of B.
         assert!((after.tip_position() - before - Vector3::new(0.0, 0.0, 0.1)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn a_probe_held_still_stays_fresh() {
+        let mut tracker = VirtualProbe::new(Point3::new(0.4, 0.0, 0.3));
+        let first = tracker.poll(0.0).unwrap().unwrap();
+        for k in 1..5 {
+            let again = tracker.poll(f64::from(k) * 0.03).unwrap().unwrap();
+            assert!(!again.stale, "poll {k} without input");
+            assert_eq!(again.tip, first.tip);
+            assert_eq!(again.stamp, f64::from(k) * 0.03);
+        }
     }
 }

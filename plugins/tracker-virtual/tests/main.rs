@@ -5,13 +5,13 @@ use rpar_sdk::registry::TrackerKind;
 use rpar_tracker_virtual::{InputDelta, PoseLog, PoseRecord, ReplayTracker, TrackerVirtualPlugin, VirtualProbe};
 
 #[test]
-fn mouse_and_keys_move_the_probe_and_unchanged_poses_are_stale() {
+fn mouse_and_keys_move_the_probe_which_stays_fresh_when_held_still() {
     let mut p = VirtualProbe::new(Point3::new(0.4, 0.0, 0.3));
     let first = p.poll(0.0).expect("poll").expect("pose");
     assert!(!first.stale);
     assert_eq!(first.tip.parent, Frame::Base);
     let again = p.poll(0.1).expect("poll").expect("pose");
-    assert!(again.stale, "no input: same pose, stale");
+    assert!(!again.stale, "no input: the same pose, still tracked");
     assert_eq!(again.tip, first.tip);
     p.apply(&InputDelta { mouse_px: [200.0, -100.0], drag_translate: true, ..Default::default() });
     let moved = p.poll(0.2).expect("poll").expect("pose");

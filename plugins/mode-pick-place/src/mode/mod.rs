@@ -462,6 +462,11 @@ impl InteractionMode for PickPlaceMode {
         Ok(resp)
     }
 
+    fn edit_state(&self) -> rpar_sdk::mode::EditState {
+        let n = self.edit.control_points.len();
+        rpar_sdk::mode::EditState { control_points: self.edit.control_points.clone(), orientations: vec![None; n] }
+    }
+
     fn path_request(&self) -> Option<PathRequest> {
         let (start, goal) = (self.edit.start?, self.edit.goal?);
         let mut points = vec![start];
