@@ -60,6 +60,6 @@ study-build: build
 	@test -n "$(PROFILE)" || { echo "usage: make study-build PROFILE=assets/profiles/NAME.ron"; exit 2; }
 	./scripts/study-build.sh build "$(PROFILE)"
 
-# Every shipped profile's restricted feature set still compiles (cargo check).
+# Every shipped profile's restricted feature set still compiles.
 study-check: build
 	./scripts/study-build.sh check assets/profiles/*.ron

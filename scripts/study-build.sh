@@ -2,8 +2,12 @@
 # Restricted user-study builds (thesis §6.6).
 #   study-build.sh build PROFILE   a binary with only PROFILE's providers and
 #                                  PROFILE built in: dist/study/rpar-NAME
-#   study-build.sh check P1 P2 …   `cargo check` of each profile's feature set
-#                                  (each distinct set once), so none can rot.
+#   study-build.sh check P1 P2 …   builds each profile's feature set (each
+#                                  distinct set once), so none can rot.
+# Both build rather than `cargo check`: a build shares every compiled
+# dependency with the full build (editor/Cargo.toml pins the features that
+# would differ), so it costs only the rpar crates, where a check would first
+# check all of Bevy again. Afterwards the full binary is put back in place.
 # The features come from the full binary (`rpar study features`), which
 # maps each provider to the plugin crate it comes from.
 set -euo pipefail
@@ -16,7 +20,7 @@ action=$1
 shift
 case "$action" in
 build)
-    profile=$1
+    profile=$(realpath "$1")
     features=$("$rpar" study features "$profile")
     name=$(basename "$profile" .ron)
     echo "study build of $name: features $features"
@@ -25,17 +29,22 @@ build)
     exe=$(grep '"executable":"' "$CARGO_TARGET_DIR/study-build-$name.json" | sed 's/.*"executable":"\([^"]*\)".*/\1/' | tail -n 1)
     mkdir -p dist/study
     cp "$exe" "dist/study/rpar-$name"
+    $CARGO test --workspace --no-run -q
     echo "dist/study/rpar-$name: $("dist/study/rpar-$name" --version)"
     ;;
 check)
-    seen=" "
+    # Every feature set first: each build below replaces target/debug/rpar.
+    sets=()
     for profile in "$@"; do
         features=$("$rpar" study features "$profile")
-        case "$seen" in *" $features "*) echo "$profile: features $features (checked)"; continue ;; esac
-        seen="$seen$features "
-        echo "$profile: cargo check with features $features"
-        $CARGO check -p rpar-editor --bin rpar --no-default-features --features "$features" -q
+        echo "$profile: features $features"
+        case " ${sets[*]} " in *" $features "*) ;; *) sets+=("$features") ;; esac
     done
+    for features in "${sets[@]}"; do
+        echo "building with features $features only"
+        $CARGO build -p rpar-editor --bin rpar --no-default-features --features "$features" -q
+    done
+    $CARGO test --workspace --no-run -q
     ;;
 *)
     echo "usage: $0 build PROFILE | check PROFILE…" >&2
