@@ -325,22 +325,28 @@ fn plot_completion(summaries: &[Summary], path: &Path) -> PlotResult {
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(56)
-        .build_cartesian_2d(0.0..bars.len().max(1) as f64, 0.0..top)?;
+        .build_cartesian_2d(-0.5..bars.len().max(1) as f64 - 0.5, 0.0..top)?;
     let labels: Vec<String> = bars.iter().map(|b| b.0.clone()).collect();
     chart
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(bars.len().max(1))
-        .x_label_formatter(&|x| labels.get(x.floor() as usize).filter(|_| (x.fract() - 0.5).abs() < 0.26).cloned().unwrap_or_default())
+        .x_label_formatter(&|x| category(&labels, *x))
         .y_desc("s")
         .draw()?;
     for (i, (_, mean, se)) in bars.iter().enumerate() {
         let x = i as f64;
-        chart.draw_series(std::iter::once(Rectangle::new([(x + 0.2, 0.0), (x + 0.8, *mean)], COLOURS[i % 4].filled())))?;
-        chart.draw_series(std::iter::once(PathElement::new(vec![(x + 0.5, mean - se), (x + 0.5, mean + se)], BLACK.stroke_width(2))))?;
+        chart.draw_series(std::iter::once(Rectangle::new([(x - 0.3, 0.0), (x + 0.3, *mean)], COLOURS[i % 4].filled())))?;
+        chart.draw_series(std::iter::once(PathElement::new(vec![(x, mean - se), (x, mean + se)], BLACK.stroke_width(2))))?;
     }
     root.present()?;
     Ok(())
+}
+
+/// The label of the category at integer position `x` (tick labels elsewhere stay empty).
+fn category(labels: &[String], x: f64) -> String {
+    let i = x.round();
+    if (x - i).abs() < 1e-6 && i >= 0.0 { labels.get(i as usize).cloned().unwrap_or_default() } else { String::new() }
 }
 
 /// Fig. 6.23: per-step min / mean / max for each condition of a task.
@@ -355,18 +361,18 @@ fn plot_steps(summaries: &[Summary], task: StudyTask, path: &Path) -> PlotResult
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(56)
-        .build_cartesian_2d(0.0..steps.len().max(1) as f64, 0.0..top)?;
+        .build_cartesian_2d(-0.5..steps.len().max(1) as f64 - 0.5, 0.0..top)?;
     chart
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(steps.len().max(1))
-        .x_label_formatter(&|x| steps.get(x.floor() as usize).filter(|_| (x.fract() - 0.5).abs() < 0.26).cloned().unwrap_or_default())
+        .x_label_formatter(&|x| category(&steps, *x))
         .y_desc("s")
         .draw()?;
     let width = 0.7 / ms.len().max(1) as f64;
     for (k, m) in ms.iter().enumerate() {
         let colour = COLOURS[k % 4];
-        let pts: Vec<(f64, &MeanSe)> = steps.iter().enumerate().filter_map(|(i, s)| m.steps.get(s).map(|v| (i as f64 + 0.15 + width * (k as f64 + 0.5), v))).collect();
+        let pts: Vec<(f64, &MeanSe)> = steps.iter().enumerate().filter_map(|(i, s)| m.steps.get(s).map(|v| (i as f64 - 0.35 + width * (k as f64 + 0.5), v))).collect();
         chart
             .draw_series(pts.iter().map(|(x, v)| Rectangle::new([(x - width * 0.35, v.min), (x + width * 0.35, v.max)], colour.mix(0.35).filled())))?
             .label(format!("condition {}", m.condition))
