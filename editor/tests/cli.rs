@@ -589,3 +589,68 @@ mod calibrate {
         assert!(std::fs::metadata(&png).unwrap().len() > 1000);
     }
 }
+
+mod study {
+    use super::rpar;
+    use rpar_study::{Event, Operation, Outcome, Questionnaire, StudyTask, TrialLog};
+
+    fn trial(dir: &std::path::Path, participant: &str, task: StudyTask, condition: u32, seconds: f64) {
+        let mut log = TrialLog::create(&dir.join(format!("{participant}_{}_{condition}.jsonl", task.slug()))).expect("log");
+        log.append(0.0, Event::TrialStart { participant: participant.into(), profile: format!("c{condition}"), profile_hash: "h".into(), study_task: task, condition, task: "t.ron".into() }).expect("start");
+        log.append(1.0, Event::Operation { operation: Operation::CreatePoint, outcome: Outcome::Accepted }).expect("op");
+        log.append(seconds, Event::Plan { passed: true, duration_s: Some(2.0), failures: vec![], collisions: 0 }).expect("plan");
+        log.append(seconds, Event::Completed).expect("done");
+        log.append(seconds, Event::TrialEnd { reason: "completed".into() }).expect("end");
+        log.append(seconds + 10.0, Event::Questionnaire(Questionnaire { yes_no: [true, false, false], ratings: [1, 2, 3, 4, 5, 1, 2], comments: String::new() })).expect("q");
+    }
+
+    /// `rpar study report` on logs written here: the summary lines and the files.
+    #[test]
+    fn report_summarises_the_logs_of_a_folder() {
+        let dir = std::env::temp_dir().join(format!("rpar-cli-study-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let logs = dir.join("logs");
+        std::fs::create_dir_all(&logs).expect("dir");
+        // Condition 1 takes 100 + 10k s, condition 2 60 + 5k s (k = 1, 2, 3).
+        for k in 1..=3 {
+            trial(&logs, &format!("P{k}"), StudyTask::PickAndPlace, 1, 100.0 + 10.0 * f64::from(k));
+            trial(&logs, &format!("P{k}"), StudyTask::PickAndPlace, 2, 60.0 + 5.0 * f64::from(k));
+        }
+        let out = rpar().args(["study", "report"]).arg(&logs).arg("--out").arg(dir.join("report")).output().expect("runs");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+        assert!(text.contains("6 trials read"), "{text}");
+        // Means 120 s and 70 s; SE of {110, 120, 130} is 10/√3 = 5.8, of {65, 70, 75} 2.9.
+        assert!(text.contains("pick-and-place condition 1: 3 trials, 100 % completed, time to completion 120.0 ± 5.8 s"), "{text}");
+        assert!(text.contains("pick-and-place condition 2: 3 trials, 100 % completed, time to completion 70.0 ± 2.9 s"), "{text}");
+        assert!(text.contains("pick-and-place: 3 paired participants"), "{text}");
+        for f in ["trials.csv", "summary.csv", "comparison.csv", "time_to_completion.svg"] {
+            assert!(dir.join("report").join(f).is_file(), "{f} written");
+        }
+        let bad = rpar().args(["study", "report"]).arg(dir.join("missing")).arg("--out").arg(dir.join("r2")).output().expect("runs");
+        assert!(!bad.status.success());
+        assert!(String::from_utf8_lossy(&bad.stderr).contains("missing"), "names the folder");
+    }
+
+    #[test]
+    fn run_refuses_a_name_as_participant_id_and_a_broken_profile() {
+        let out = rpar().args(["study", "run", "--participant", "Jane Doe", "--profile", "assets/profiles/pick-and-place-condition-1-limited.ron"]).output().expect("runs");
+        assert!(!out.status.success());
+        assert!(String::from_utf8_lossy(&out.stderr).contains("anonymised code"), "{}", String::from_utf8_lossy(&out.stderr));
+        let dir = std::env::temp_dir().join(format!("rpar-cli-study-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let bad = dir.join("bad.ron");
+        std::fs::write(&bad, "StudyProfile(\n  name: \"x\",\n  study_task: Pick,\n)").expect("write");
+        let out = rpar().args(["study", "run", "--participant", "P1", "--profile"]).arg(&bad).output().expect("runs");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success());
+        assert!(err.contains("bad.ron:3:"), "the error names file and line: {err}");
+    }
+
+    #[test]
+    fn features_name_the_plugin_crates_of_a_profile() {
+        let out = rpar().args(["study", "features", "assets/profiles/path-following-condition-1-limited.ron"]).current_dir(env!("CARGO_MANIFEST_DIR").to_owned() + "/..").output().expect("runs");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), "interp-spline,mode-path-follow,optim-logbarrier,robot-serial,tracker-virtual");
+    }
+}

@@ -200,9 +200,25 @@ pub struct EditState {
     /// The end-effector orientation set at each control point, if any
     /// (same length as `control_points`).
     pub orientations: Vec<Option<UnitQuaternion<f64>>>,
+    /// A fingerprint of what the task prepares besides the control points
+    /// (free space, a traced curve, start and goal, a demonstration in
+    /// progress): when it changes, the user changed the task's setup. 0 when
+    /// the mode reports none.
+    pub setup: u64,
 }
 
 impl EditState {
+    /// A [`setup`](Self::setup) fingerprint of values a mode hashes (their
+    /// bits: equal inputs give equal fingerprints within a build).
+    pub fn fingerprint(values: impl IntoIterator<Item = f64>) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        for v in values {
+            v.to_bits().hash(&mut h);
+        }
+        h.finish()
+    }
+
     /// The state a [`PathRequest`] implies: every requested point counts as
     /// a control point, with the request's orientations.
     pub fn from_request(request: Option<&PathRequest>) -> Self {
@@ -211,7 +227,7 @@ impl EditState {
             Some(o) if o.len() == r.points.len() => o.iter().copied().map(Some).collect(),
             _ => vec![None; r.points.len()],
         };
-        Self { control_points: r.points.clone(), orientations }
+        Self { control_points: r.points.clone(), orientations, setup: 0 }
     }
 }
 

@@ -6,7 +6,8 @@
 //! same point; unmatched points pair up in order as moves, the rest are
 //! created (or inserted, when the action was `Insert`) or deleted.
 //! Orientations are compared on matched and moved points: none → some is a
-//! definition, some → other or none a modification.
+//! definition, some → other or none a modification. A changed setup
+//! fingerprint (free space, curve, start and goal) is a change of the task.
 
 use nalgebra::{Point3, UnitQuaternion};
 use rpar_sdk::ProbeAction;
@@ -55,6 +56,9 @@ pub fn classify(before: &EditState, after: &EditState, action: Option<ProbeActio
         }
     }
     ops.extend(gone.map(|_| Operation::DeletePoint));
+    if before.setup != after.setup {
+        ops.push(Operation::ChangeTaskSetup);
+    }
     for (i, j) in compare {
         let (was, now) = (before.orientations.get(i).copied().flatten(), after.orientations.get(j).copied().flatten());
         match (was, now) {
@@ -80,6 +84,7 @@ mod tests {
         EditState {
             control_points: points.iter().map(|x| Point3::new(*x, 0.0, 0.3)).collect(),
             orientations: orientations.iter().map(|a| a.map(|a| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), a))).collect(),
+            setup: 7,
         }
     }
 
@@ -95,7 +100,7 @@ mod tests {
         assert_eq!(classify(&s0, &moved, Some(ProbeAction::Primary)), vec![Operation::MovePoint]);
         assert!(classify(&s0, &s0, Some(ProbeAction::NextStep)).is_empty());
         // The first two points of a creation step placed by the mode.
-        assert_eq!(classify(&EditState::default(), &s0, Some(ProbeAction::NextStep)), vec![Operation::CreatePoint; 2]);
+        assert_eq!(classify(&EditState { setup: 7, ..EditState::default() }, &s0, Some(ProbeAction::NextStep)), vec![Operation::CreatePoint; 2]);
     }
 
     #[test]
@@ -109,5 +114,12 @@ mod tests {
         // Deleting a point keeps the others' orientations: one delete, nothing else.
         let fewer = state(&[0.1, 0.3], &[Some(0.5), None]);
         assert_eq!(classify(&defined, &fewer, Some(ProbeAction::Delete)), vec![Operation::DeletePoint]);
+    }
+
+    #[test]
+    fn setup_changes() {
+        let s0 = state(&[0.1], &[None]);
+        let demonstrating = EditState { setup: 8, ..s0.clone() };
+        assert_eq!(classify(&s0, &demonstrating, Some(ProbeAction::Primary)), vec![Operation::ChangeTaskSetup]);
     }
 }

@@ -91,11 +91,14 @@ pub enum Operation {
     ChangeProvider,
     /// Change a provider or mode parameter.
     ChangeParameter,
+    /// Change what the task prepares: demonstrate free space, trace the
+    /// curve again, set start or goal.
+    ChangeTaskSetup,
 }
 
 impl Operation {
     /// Every operation, in declaration order.
-    pub const ALL: [Operation; 12] = [
+    pub const ALL: [Operation; 13] = [
         Operation::CreatePoint,
         Operation::InsertPoint,
         Operation::DeletePoint,
@@ -108,6 +111,7 @@ impl Operation {
         Operation::Save,
         Operation::ChangeProvider,
         Operation::ChangeParameter,
+        Operation::ChangeTaskSetup,
     ];
 
     /// What the operation is, for messages.
@@ -125,6 +129,7 @@ impl Operation {
             Operation::Save => "saving",
             Operation::ChangeProvider => "changing providers",
             Operation::ChangeParameter => "changing parameters",
+            Operation::ChangeTaskSetup => "changing the prepared task (free space, curve, start and goal)",
         }
     }
 }

@@ -681,8 +681,13 @@ impl InteractionMode for PathFollowMode {
 
     /// Every control point (the curve's start and end included: the mode
     /// places them when creation begins) with its EE rotation, set or not.
+    /// The setup is the trace, the fitted curve, the CFV and whether a
+    /// demonstration is being recorded.
     fn edit_state(&self) -> rpar_sdk::mode::EditState {
-        rpar_sdk::mode::EditState { control_points: self.plan.cps.iter().map(|c| c.p).collect(), orientations: self.plan.rotations.clone() }
+        let flags = [self.recording, self.sweeping, self.directrix.is_some()].map(|b| f64::from(u8::from(b)));
+        let counts = [self.trace.len(), self.cfv.len(), self.curve_stats.map_or(0, |c| c.samples)].map(|c| c as f64);
+        let setup = rpar_sdk::mode::EditState::fingerprint(flags.into_iter().chain(counts));
+        rpar_sdk::mode::EditState { control_points: self.plan.cps.iter().map(|c| c.p).collect(), orientations: self.plan.rotations.clone(), setup }
     }
 
     /// The control points (start, interior, end) and their EE rotations,

@@ -462,9 +462,15 @@ impl InteractionMode for PickPlaceMode {
         Ok(resp)
     }
 
+    /// The control points; the setup is start, goal, the demonstrated
+    /// samples (a stroke in progress included) and the CFV.
     fn edit_state(&self) -> rpar_sdk::mode::EditState {
         let n = self.edit.control_points.len();
-        rpar_sdk::mode::EditState { control_points: self.edit.control_points.clone(), orientations: vec![None; n] }
+        let xyz = |p: &Point3<f64>| [p.x, p.y, p.z];
+        let anchors = [self.edit.start, self.edit.goal].into_iter().flat_map(|p| p.map_or([f64::NAN; 3], |p| xyz(&p)));
+        let counts = [self.recorded.len(), self.stroke.as_ref().map_or(0, |s| s.len() + 1), self.cfv.as_ref().map_or(0, |c| c.len())].map(|c| c as f64);
+        let setup = rpar_sdk::mode::EditState::fingerprint(anchors.chain(counts).chain([self.r0]));
+        rpar_sdk::mode::EditState { control_points: self.edit.control_points.clone(), orientations: vec![None; n], setup }
     }
 
     fn path_request(&self) -> Option<PathRequest> {
