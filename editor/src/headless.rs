@@ -93,3 +93,14 @@ pub fn headless_session_app_on(mut registry: Registry, task: &Path, autosave_dir
     app.update();
     Ok((app, probe))
 }
+
+/// Presses `key` for one update and releases it for another (workflow
+/// state transitions apply on the next frame), as a user's key stroke.
+pub fn tap_key(app: &mut App, key: KeyCode) {
+    app.world_mut().resource_mut::<ButtonInput<KeyCode>>().press(key);
+    app.update();
+    let mut keys = app.world_mut().resource_mut::<ButtonInput<KeyCode>>();
+    keys.release(key);
+    keys.clear();
+    app.update();
+}

@@ -46,13 +46,7 @@ impl Harness {
     }
 
     fn press(&mut self, key: KeyCode) {
-        let mut keys = self.app.world_mut().resource_mut::<ButtonInput<KeyCode>>();
-        keys.press(key);
-        self.app.update();
-        let mut keys = self.app.world_mut().resource_mut::<ButtonInput<KeyCode>>();
-        keys.release(key);
-        keys.clear();
-        self.app.update(); // state transitions apply on the next frame
+        crate::headless::tap_key(&mut self.app, key);
     }
 
     fn step(&self) -> usize {

@@ -49,13 +49,7 @@ impl Participant {
 
     fn press(&mut self, key: KeyCode) {
         self.app.world_mut().resource_mut::<ModeFeedback>().last_error = None;
-        let mut keys = self.app.world_mut().resource_mut::<ButtonInput<KeyCode>>();
-        keys.press(key);
-        self.app.update();
-        let mut keys = self.app.world_mut().resource_mut::<ButtonInput<KeyCode>>();
-        keys.release(key);
-        keys.clear();
-        self.app.update();
+        crate::headless::tap_key(&mut self.app, key);
         if let Some(e) = self.last_error() {
             self.messages.push(format!("{key:?}: {e}"));
         }
