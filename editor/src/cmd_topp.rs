@@ -34,6 +34,9 @@ pub struct ToppArgs {
     /// Print the full JSON report instead of a summary.
     #[arg(long)]
     pub json: bool,
+    /// Also time K further whole calls (coefficients and solve) in this process: median and minimum µs.
+    #[arg(long, value_name = "K", default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=100_000))]
+    pub repeat: u32,
     /// Provider option, `[robot:|optimizer:]KEY=VALUE` (repeatable; unprefixed: the optimiser).
     #[arg(long = "option", value_name = "[KIND:]KEY=VALUE")]
     pub options: Vec<String>,
@@ -57,22 +60,31 @@ pub fn run(args: &ToppArgs, registry: &Registry) -> Result<String, String> {
             ..OptimizerParams::default()
         },
         dt: args.dt,
+        repeat: args.repeat as usize,
     };
     let reports = topp_reports(&*robot, &*opt, opt_id.as_str(), &path, robot.limits(), &request).map_err(|e| e.to_string())?;
     if args.json {
         let value = if args.ladder { serde_json::to_string_pretty(&reports) } else { serde_json::to_string_pretty(&reports.first()) };
         return value.map_err(|e| e.to_string());
     }
-    let mut out = String::from("optimizer                kappa_tau kappa_v   duration_s  lower_bound_s  gap_%    energy   iterations  solve_us\n");
+    let mut out = String::from("optimizer                kappa_tau kappa_v   duration_s  lower_bound_s  gap_%    energy   iterations  solve_us");
+    if args.repeat > 0 {
+        out += &format!("  median_us  min_us (of {} calls)", args.repeat);
+    }
+    out.push('\n');
     for r in &reports {
         let (lb, gap) = match r.lower_bound {
             Some(lb) if lb > 0.0 => (format!("{lb:.6}"), format!("{:.4}", 100.0 * (r.duration - lb) / lb)),
             _ => ("-".into(), "-".into()),
         };
         out += &format!(
-            "{:<24} {:<9} {:<9} {:<11.6} {:<14} {:<8} {:<8.4} {:<11} {:.0}\n",
+            "{:<24} {:<9} {:<9} {:<11.6} {:<14} {:<8} {:<8.4} {:<11} {:<8.0}",
             r.optimizer, r.kappa_tau, r.kappa_v, r.duration, lb, gap, r.energy, r.iterations, r.solve_us
         );
+        if let Some(t) = r.repeat {
+            out += &format!("  {:<9.1}  {:.1}", t.median_us, t.min_us);
+        }
+        out.push('\n');
     }
     Ok(out.trim_end().to_owned())
 }

@@ -322,6 +322,16 @@ mod topp {
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
         assert_eq!(v.as_array().map(Vec::len), Some(20));
+
+        // --repeat K: K more whole calls in the process, median and minimum.
+        let out = rpar().args(["topp", "--robot", "scorbot-er7", "--path", p, "--repeat", "9", "--json"]).output().expect("run rpar");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let (median, min) = (v["repeat"]["median_us"].as_f64().expect("median"), v["repeat"]["min_us"].as_f64().expect("min"));
+        assert_eq!(v["repeat"]["calls"], 9);
+        assert!(min > 0.0 && min <= median, "{min} {median}");
+        let text = rpar().args(["topp", "--robot", "scorbot-er7", "--path", p, "--repeat", "3"]).output().expect("run rpar");
+        assert!(String::from_utf8_lossy(&text.stdout).contains("median_us  min_us (of 3 calls)"));
     }
 
     #[test]

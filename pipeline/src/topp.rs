@@ -25,6 +25,19 @@ pub struct ToppRequest {
     pub params: OptimizerParams,
     /// Also resample at this time step (s).
     pub dt: Option<f64>,
+    /// Time this many further whole calls per κ pair (0: none).
+    pub repeat: usize,
+}
+
+/// Wall times of repeated whole calls (prepare + solve) in one process.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RepeatTimes {
+    /// Calls timed.
+    pub calls: usize,
+    /// Median (µs).
+    pub median_us: f64,
+    /// Fastest (µs).
+    pub min_us: f64,
 }
 
 /// The trajectory resampled at a uniform time step.
@@ -73,6 +86,26 @@ pub struct ToppReport {
     pub qd_mid: Vec<Vec<f64>>,
     /// The resampled trajectory, when a time step was asked for.
     pub resampled: Option<ResampledJson>,
+    /// Repeated whole calls, when asked for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub repeat: Option<RepeatTimes>,
+}
+
+/// Times `calls` whole calls of `optimizer` (preparation and solve), each
+/// checked to give `duration` again.
+fn repeat_times(robot: &dyn RobotModel, optimizer: &dyn Optimizer, path: &JointPath, limits: &Limits, params: &OptimizerParams, calls: usize, duration: f64) -> Result<RepeatTimes, PlanError> {
+    let mut us = Vec::with_capacity(calls);
+    for _ in 0..calls {
+        let t = Instant::now();
+        let traj = optimizer.prepare(robot, path, limits)?.solve(params)?;
+        us.push(t.elapsed().as_secs_f64() * 1e6);
+        if traj.duration != duration {
+            return Err(PlanError::InvalidPath(format!("a repeated solve gave {} s, the first {duration} s", traj.duration)));
+        }
+    }
+    us.sort_by(f64::total_cmp);
+    let median_us = if calls % 2 == 1 { us[calls / 2] } else { 0.5 * (us[calls / 2 - 1] + us[calls / 2]) };
+    Ok(RepeatTimes { calls, median_us, min_us: us[0] })
 }
 
 fn rows(t: &JointTable) -> Vec<Vec<f64>> {
@@ -124,6 +157,8 @@ pub fn topp_reports(
         let traj = context.solve(&OptimizerParams { kappa_tau, kappa_v, ..req.params })?;
         let solve_us = start.elapsed().as_secs_f64() * 1e6;
         let resampled = req.dt.map(|dt| resampled(robot, &traj, dt)).transpose()?;
+        let params = OptimizerParams { kappa_tau, kappa_v, ..req.params };
+        let repeat = (req.repeat > 0).then(|| repeat_times(robot, optimizer, path, limits, &params, req.repeat, traj.duration)).transpose()?;
         out.push(ToppReport {
             optimizer: optimizer_id.to_owned(),
             kappa_tau,
@@ -138,6 +173,7 @@ pub fn topp_reports(
             qd: rows(&traj.qd),
             b: traj.b,
             resampled,
+            repeat,
         });
         start = Instant::now();
     }

@@ -14,7 +14,7 @@ fn reports_have_the_cli_fields_and_match_the_one_shot_solves() {
     let path = torque_bound_path(40);
     let limits = limits_with_velocity(&robot, 5.0);
     let params = OptimizerParams { kappa_tau: 0.04, kappa_v: 0.158, ..OptimizerParams::default() };
-    let req = ToppRequest { ladder: false, params, dt: Some(0.01) };
+    let req = ToppRequest { ladder: false, params, dt: Some(0.01), repeat: 0 };
     let r = topp_reports(&robot, &LogBarrierOptimizer, "optimizer/log-barrier", &path, &limits, &req).unwrap();
     assert_eq!(r.len(), 1);
     let v = serde_json::to_value(&r[0]).unwrap();
@@ -38,4 +38,19 @@ fn reports_have_the_cli_fields_and_match_the_one_shot_solves() {
     }
     let reach = topp_reports(&robot, &ReachabilityOptimizer, "optimizer/reachability", &path, &limits, &req).unwrap();
     assert!(reach[0].lower_bound.is_none() && reach[0].optimizer == "optimizer/reachability");
+    assert!(r[0].repeat.is_none() && v.get("repeat").is_none(), "no repeat unless asked");
+}
+
+#[test]
+fn repeated_calls_are_timed_in_one_process() {
+    let robot = scorbot();
+    let path = torque_bound_path(40);
+    let limits = limits_with_velocity(&robot, 5.0);
+    let req = ToppRequest { ladder: false, params: OptimizerParams::default(), dt: None, repeat: 7 };
+    for (id, opt) in [("optimizer/log-barrier", &LogBarrierOptimizer as &dyn Optimizer), ("optimizer/reachability", &ReachabilityOptimizer)] {
+        let r = topp_reports(&robot, opt, id, &path, &limits, &req).unwrap();
+        let t = r[0].repeat.expect("timed");
+        assert_eq!(t.calls, 7);
+        assert!(t.min_us > 0.0 && t.min_us <= t.median_us && t.median_us.is_finite(), "{id}: {t:?}");
+    }
 }
