@@ -129,6 +129,12 @@ impl StudyRun {
     pub fn elapsed_s(&self) -> f64 {
         self.recorder().started.elapsed().as_secs_f64()
     }
+
+    /// Asks for `op` (e.g. an export from its panel): `Err` with the reason
+    /// when the profile refuses it; logged either way.
+    pub fn request(&self, op: Operation) -> Result<(), String> {
+        self.recorder().operation(&self.profile.profile, op)
+    }
 }
 
 /// The profile as an [`EditGate`].

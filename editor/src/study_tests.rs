@@ -321,11 +321,14 @@ fn locked_requests_are_refused_and_logged() {
     let ids = p.app.world().resource::<crate::Providers>().ids.clone();
     assert_eq!(ids.get(&rpar_sdk::ProviderKind::Robot).map(|i| i.as_str()), Some("robot/scorbot-er7"), "the robot did not change");
     assert!(p.app.world().resource::<crate::planning_panels::PanelActions>().0.is_empty());
+    // The export panel's button asks the trial first.
+    let run = p.app.world().resource::<StudyRun>().clone();
+    assert!(run.request(Operation::Export).unwrap_err().starts_with("Exporting programs is not part of this condition"));
     // Back to the demonstration step: a new stroke would change the prepared CFV.
     p.press(KeyCode::PageUp);
     p.press_at(mm(250.0, 0.0, 400.0), None, KeyCode::Space);
     let events = p.finish(answers());
     let ops = operations(&events);
-    assert_eq!(ops, vec![(Operation::ChangeParameter, false), (Operation::Save, false), (Operation::ChangeProvider, false), (Operation::ChangeTaskSetup, false)]);
+    assert_eq!(ops, vec![(Operation::ChangeParameter, false), (Operation::Save, false), (Operation::ChangeProvider, false), (Operation::Export, false), (Operation::ChangeTaskSetup, false)]);
     assert!(events.iter().any(|e| matches!(e, Event::StepEntered { step } if step == "demonstrate-cfv")));
 }

@@ -117,6 +117,7 @@ pub fn export_panel(
     es: Res<EditorSession>,
     state: Res<PlanState>,
     providers: Res<Providers>,
+    study: Option<Res<crate::study::StudyRun>>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     let r = ctx.content_rect();
@@ -169,13 +170,18 @@ pub fn export_panel(
         if ui.add_enabled(current.is_some(), egui::Button::new("Export")).clicked()
             && let Some(o) = current
         {
-            let meta = ExportMeta {
-                kappa_tau: es.session.as_ref().map(|s| s.task.plan.kappa_tau),
-                kappa_v: es.session.as_ref().map(|s| s.task.plan.kappa_v),
-                date: None,
-            };
-            let path = PathBuf::from(panel.path.trim());
-            panel.last = Some(export_current(o, robot.as_ref(), &panel.format, &path, period, &meta).map(|r| r.to_string()));
+            // A user-study profile may refuse exporting (logged either way).
+            if let Some(Err(why)) = study.as_ref().map(|s| s.request(rpar_study::Operation::Export)) {
+                panel.last = Some(Err(why));
+            } else {
+                let meta = ExportMeta {
+                    kappa_tau: es.session.as_ref().map(|s| s.task.plan.kappa_tau),
+                    kappa_v: es.session.as_ref().map(|s| s.task.plan.kappa_v),
+                    date: None,
+                };
+                let path = PathBuf::from(panel.path.trim());
+                panel.last = Some(export_current(o, robot.as_ref(), &panel.format, &path, period, &meta).map(|r| r.to_string()));
+            }
         }
         match &panel.last {
             Some(Ok(m)) => {
