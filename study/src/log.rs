@@ -167,8 +167,8 @@ pub enum LogError {
         /// What the JSON reader said.
         message: String,
     },
-    /// A time stamp is not finite or goes backwards.
-    #[error("{path}: record {seq}: time {t} s is not finite or precedes the previous record")]
+    /// A time stamp is negative, not finite, beyond a year, or goes backwards.
+    #[error("{path}: record {seq}: time {t} s is not within 0 s … a year or precedes the previous record")]
     BadTime {
         /// The log.
         path: PathBuf,
@@ -178,6 +178,10 @@ pub enum LogError {
         t: f64,
     },
 }
+
+/// The longest time a record may carry (s): a year, far beyond any trial,
+/// so differences of times stay finite.
+pub const MAX_TRIAL_S: f64 = 3.2e7;
 
 /// An open trial log.
 pub struct TrialLog {
@@ -205,7 +209,7 @@ impl TrialLog {
 
     /// Appends `event` at time `t` and syncs it to disk; returns its record.
     pub fn append(&mut self, t: f64, event: Event) -> Result<Record, LogError> {
-        if !(t.is_finite() && t >= self.last_t) {
+        if !(t <= MAX_TRIAL_S && t >= self.last_t) {
             return Err(LogError::BadTime { path: self.path.clone(), seq: self.next, t });
         }
         let record = Record { seq: self.next, t, event };
@@ -247,7 +251,7 @@ pub fn read_log(path: &Path) -> Result<ReadLog, LogError> {
         if r.seq != expected {
             return Err(LogError::Corrupt { path: path.to_owned(), line: i + 1, message: format!("record number {} where {expected} was due", r.seq) });
         }
-        if !(r.t.is_finite() && records.last().is_none_or(|p| r.t >= p.t)) {
+        if !((0.0..=MAX_TRIAL_S).contains(&r.t) && records.last().is_none_or(|p| r.t >= p.t)) {
             return Err(LogError::BadTime { path: path.to_owned(), seq: r.seq, t: r.t });
         }
         records.push(r);

@@ -111,7 +111,10 @@ impl Trial {
                         *trial.step_s.entry(step).or_default() += r.t - since;
                     }
                 }
-                Event::Questionnaire(q) => trial.questionnaire = Some(q.clone()),
+                Event::Questionnaire(q) => {
+                    q.validate().map_err(|e| err(format!("record {}: questionnaire: {e}", r.seq)))?;
+                    trial.questionnaire = Some(q.clone());
+                }
             }
         }
         trial.first_attempt_success = first_plan == Some(true) && trial.attempts == 1;
