@@ -387,11 +387,11 @@ fn drive_mode(
         // Motion is part of the session only while the mode takes it as
         // input (a stroke being recorded), and only if it changed something.
         let motion_counts = action.is_some() || mode.motion_is_input();
-        if let (Some(a), Some(g)) = (action, gate.0.as_mut()) {
-            if let Err(why) = gated(&**mode, g.as_mut(), a, &event, &ctx) {
-                feedback.last_error = Some(format!("{a}: {why}"));
-                continue;
-            }
+        if let (Some(a), Some(g)) = (action, gate.0.as_mut())
+            && let Err(why) = gated(&**mode, g.as_mut(), a, &event, &ctx)
+        {
+            feedback.last_error = Some(format!("{a}: {why}"));
+            continue;
         }
         let response = mode.handle(&event, &ctx);
         if motion_counts && matches!(&response, Ok(r) if action.is_some() || *r != ModeResponse::Unchanged) {

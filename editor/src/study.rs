@@ -78,11 +78,14 @@ impl Recorder {
         r.reason
     }
 
+    /// `Err` once the trial is over: nothing more is carried out.
+    fn running(&self) -> Result<(), String> {
+        if self.phase == TrialPhase::Running { Ok(()) } else { Err("the trial has ended".into()) }
+    }
+
     /// Checks `op` against the profile; logs it either way.
     fn operation(&mut self, profile: &StudyProfile, op: Operation) -> Result<(), String> {
-        if self.phase != TrialPhase::Running {
-            return Err("the trial has ended".into());
-        }
+        self.running()?;
         match profile.check(op) {
             Ok(()) => {
                 self.record(Event::Operation { operation: op, outcome: Outcome::Accepted });
@@ -139,7 +142,7 @@ impl StudyRun {
 
 /// The profile as an [`EditGate`].
 struct ProfileGate {
-    profile: StudyProfile,
+    profile: Arc<LoadedProfile>,
     recorder: Arc<Mutex<Recorder>>,
 }
 
@@ -147,13 +150,11 @@ impl EditGate for ProfileGate {
     fn review(&mut self, action: ProbeAction, before: &EditState, after: &EditState) -> Result<(), String> {
         let ops = classify(before, after, Some(action));
         let mut r = self.recorder.lock().unwrap_or_else(|e| e.into_inner());
-        if r.phase != TrialPhase::Running {
-            return Err("the trial has ended".into());
-        }
+        r.running()?;
         if ops.is_empty() {
             return Ok(());
         }
-        if let Err(refusal) = self.profile.check_edit(&ops, after.control_points.len()) {
+        if let Err(refusal) = self.profile.profile.check_edit(&ops, after.control_points.len()) {
             return Err(r.refuse(refusal));
         }
         let point_edit = ops.iter().any(|o| matches!(o, Operation::CreatePoint | Operation::InsertPoint | Operation::DeletePoint | Operation::MovePoint));
@@ -172,11 +173,12 @@ impl EditGate for ProfileGate {
 
     fn review_parameter(&mut self, name: &str, _value: &ParamValue) -> Result<(), String> {
         let mut r = self.recorder.lock().unwrap_or_else(|e| e.into_inner());
-        if self.profile.parameters.contains_key(&format!("mode.{name}")) {
-            let reason = format!("mode.{name} is fixed by this condition ({})", self.profile.name);
+        let profile = &self.profile.profile;
+        if profile.parameters.contains_key(&format!("mode.{name}")) {
+            let reason = format!("mode.{name} is fixed by this condition ({})", profile.name);
             return Err(r.refuse(Refusal { operation: Operation::ChangeParameter, reason }));
         }
-        r.operation(&self.profile, Operation::ChangeParameter)
+        r.operation(profile, Operation::ChangeParameter)
     }
 }
 
@@ -305,9 +307,10 @@ pub fn start_trial(app: &mut App, profile: LoadedProfile, participant: &str, log
     if let Some(e) = recorder.lock().unwrap_or_else(|e| e.into_inner()).log_error.clone() {
         return Err(StudyError::Log(e));
     }
-    let run = StudyRun { profile: Arc::new(profile.clone()), participant: participant.to_owned(), log_path: log.to_owned(), recorder: recorder.clone() };
-    world.resource_mut::<EditGateSlot>().0 = Some(Box::new(ProfileGate { profile: profile.profile.clone(), recorder }));
     world.insert_resource(crate::panels::ShownPanels(Some(profile.profile.panels.clone())));
+    let profile = Arc::new(profile);
+    let run = StudyRun { profile: profile.clone(), participant: participant.to_owned(), log_path: log.to_owned(), recorder: recorder.clone() };
+    world.resource_mut::<EditGateSlot>().0 = Some(Box::new(ProfileGate { profile, recorder }));
     world.insert_resource(run.clone());
     world.init_resource::<StudyCommands>();
     world.init_resource::<PanelActions>();

@@ -381,18 +381,25 @@ mod pipeline {
         assert!(String::from_utf8_lossy(&run.stderr).contains("robot/scorbot-er7"), "the known robots are listed");
     }
 
+    /// `rpar plan assets/tasks/TASK --out TMP/OUT`, which must succeed with
+    /// its checks passed: the output folder and its report.json.
+    fn plan_shipped_task(task: &str, out: &str) -> (std::path::PathBuf, serde_json::Value) {
+        let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(out);
+        let _ = std::fs::remove_dir_all(&dir);
+        let task = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/tasks").join(task);
+        let run = rpar().arg("plan").arg(&task).arg("--out").arg(&dir).output().expect("run rpar");
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        assert!(String::from_utf8_lossy(&run.stdout).contains("checks passed"));
+        let report = serde_json::from_slice(&std::fs::read(dir.join("report.json")).expect("report.json")).expect("JSON");
+        (dir, report)
+    }
+
     /// The shipped 6-axis task end to end: the UR5 from its URDF (robot/ur5,
     /// found as data), numerical IK, TOPP with the URDF's limits, simulation
     /// with the robot folder's gains, a URScript program.
     #[test]
     fn plan_the_ur5_task_to_urscript() {
-        let out = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("plan-ur5");
-        let _ = std::fs::remove_dir_all(&out);
-        let task = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/tasks/ur5-pick-and-place.ron");
-        let run = rpar().args(["plan", task, "--out"]).arg(&out).output().expect("run rpar");
-        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-        assert!(String::from_utf8_lossy(&run.stdout).contains("checks passed"));
-        let report: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).expect("report.json")).expect("JSON");
+        let (out, report) = plan_shipped_task("ur5-pick-and-place.ron", "plan-ur5");
         assert_eq!(report["providers"][0], "robot/ur5");
         assert_eq!(report["checks"]["passed"], true);
         let duration = report["duration_s"].as_f64().expect("duration");
@@ -408,14 +415,7 @@ mod pipeline {
 
     #[test]
     fn plan_then_export_case_one() {
-        let out = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("plan-case1");
-        let _ = std::fs::remove_dir_all(&out);
-        let task = concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/tasks/case1-pick-and-place.ron");
-        let run = rpar().args(["plan", task, "--out"]).arg(&out).output().expect("run rpar");
-        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-        assert!(String::from_utf8_lossy(&run.stdout).contains("checks passed"));
-        let report: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(out.join("report.json")).expect("report.json")).expect("JSON");
+        let (out, report) = plan_shipped_task("case1-pick-and-place.ron", "plan-case1");
         assert_eq!(report["checks"]["passed"], true);
         assert!(report["duration_s"].as_f64().is_some_and(|d| d > 0.0));
 

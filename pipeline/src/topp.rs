@@ -154,10 +154,10 @@ pub fn topp_reports(
     let mut out = Vec::with_capacity(pairs.len());
     let mut start = t0;
     for (kappa_tau, kappa_v) in pairs {
-        let traj = context.solve(&OptimizerParams { kappa_tau, kappa_v, ..req.params })?;
+        let params = OptimizerParams { kappa_tau, kappa_v, ..req.params };
+        let traj = context.solve(&params)?;
         let solve_us = start.elapsed().as_secs_f64() * 1e6;
         let resampled = req.dt.map(|dt| resampled(robot, &traj, dt)).transpose()?;
-        let params = OptimizerParams { kappa_tau, kappa_v, ..req.params };
         let repeat = (req.repeat > 0).then(|| repeat_times(robot, optimizer, path, limits, &params, req.repeat, traj.duration)).transpose()?;
         out.push(ToppReport {
             optimizer: optimizer_id.to_owned(),

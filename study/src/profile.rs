@@ -284,11 +284,7 @@ impl StudyProfile {
 
     /// Whether a control point may be created when `count` exist already.
     pub fn check_point_count(&self, count: usize) -> Result<(), Refusal> {
-        self.check(Operation::CreatePoint)?;
-        match self.control_points {
-            Some(n) if count >= n => Err(Refusal { operation: Operation::CreatePoint, reason: format!("This condition uses exactly {n} control points; all {n} are placed") }),
-            _ => Ok(()),
-        }
+        self.check_edit(&[Operation::CreatePoint], count + 1)
     }
 
     /// Whether an edit may stand: every operation it was ([`classify`])
