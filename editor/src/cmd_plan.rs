@@ -68,6 +68,12 @@ pub fn run_plan_command(args: &PlanArgs, registry: &Registry) -> Result<String, 
     if let Some(mu) = report.max_mu {
         text += &format!(", max m_u {mu:.3}");
     }
+    if let Some(t) = &report.tuning {
+        text += &format!("\ntuning: {}", t.result);
+    }
+    if let Some(e) = &report.execution {
+        text += &format!("\nexecution: {}", e.summary);
+    }
     text += &format!("\nwritten to {}", args.out.display());
     Ok(text)
 }

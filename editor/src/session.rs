@@ -297,7 +297,8 @@ pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: b
     let t0 = Instant::now();
     let replan = context.replan(mode, simulate).map_err(|e| e.to_string())?;
     // A halt: what the §4.5.3 loop would do, offered to the user (never applied silently).
-    let needs_tuning = matches!(&replan.plan, Some((_, _, Some(sim))) if sim.halt.is_some() && context.task.sim.tuning.enabled);
+    let violates = replan.execution.as_ref().is_some_and(|c| !c.issues.is_empty());
+    let needs_tuning = matches!(&replan.plan, Some((_, _, Some(sim))) if (sim.halt.is_some() || violates) && context.task.sim.tuning.enabled);
     // One prepared path for the ladder and the loop.
     let mut prepared = replan
         .plan
@@ -310,7 +311,7 @@ pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: b
         _ => Vec::new(),
     };
     let tuning = match prepared.as_mut() {
-        Some(Ok(p)) if needs_tuning => context.tune_prepared(&mut **p).ok().map(Arc::new),
+        Some(Ok(p)) if needs_tuning => context.tune_prepared(&mut **p, mode).ok().map(Arc::new),
         _ => None,
     };
     drop(prepared);
@@ -322,6 +323,11 @@ pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: b
                 .map(|lb| format!(", at most {:.2} % above time-optimal", 100.0 * (traj.duration / lb - 1.0)))
                 .unwrap_or_default();
             let sim = match sim {
+                Some(r) if r.completed() && violates => format!(
+                    "; simulation completed (max m_u {:.2}) but the executed motion violates a check: {}",
+                    r.max_mu(),
+                    replan.execution.as_ref().and_then(|c| c.issues.iter().max_by(|a, b| a.depth.total_cmp(&b.depth))).map(rpar_pipeline::plan::report::motion_issue_text).unwrap_or_default()
+                ),
                 Some(r) if r.completed() => format!("; simulation completed, max m_u {:.2}", r.max_mu()),
                 Some(r) => format!("; simulation halted: {}", r.halt.as_ref().map(|h| h.to_string()).unwrap_or_default()),
                 None => String::new(),

@@ -86,6 +86,17 @@ pub enum TuningError {
         /// The simulation error.
         source: SimError,
     },
+    /// The check of a run's executed motion failed (not a violation: the
+    /// check itself could not run).
+    #[error("κ_τ = {kappa_tau}, try {attempt}: execution check: {message}")]
+    Execution {
+        /// κ_τ of the attempt.
+        kappa_tau: f64,
+        /// Try index (1-based) at this κ.
+        attempt: usize,
+        /// What went wrong.
+        message: String,
+    },
     /// Planning failed in a way that is not "infeasible at this κ".
     #[error("planning failed: {0}")]
     Plan(#[from] PlanError),

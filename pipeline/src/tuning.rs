@@ -14,9 +14,18 @@
 //! * velocity halt at joint j (m_u from |q̇/q̇̄|): the joint overshoots, so
 //!   Kd_j ← `velocity_kd_scale`·Kd_j (default 1.3), more damping.
 //!
-//! The other joints keep their gains. Every attempt (κ, try, gains, duration,
-//! outcome) is reported.
+//! * execution violation (the simulated motion leaves the CFV, hits an
+//!   obstacle or itself — issue 18; the host's check, usually the mode's
+//!   [`check_motion`](rpar_sdk::InteractionMode::check_motion)): the joint
+//!   with the largest tracking error at the deepest point lags its
+//!   reference, so Kp_j ← `deviation_kp_scale`·Kp_j (default 1.5) and
+//!   Kd_j ← √`deviation_kp_scale`·Kd_j (the same damping ratio).
+//!
+//! A run is accepted only when it completes with m_u ≤ 1 *and* executes
+//! without violation. The other joints keep their gains. Every attempt (κ,
+//! try, gains, duration, outcome) is reported.
 
+use rpar_sdk::mode::{MotionCheck, MotionIssue};
 use rpar_sdk::optimizer::KAPPA_TAU_LADDER;
 use rpar_sdk::{JointPath, Limits, Optimizer, OptimizerContext, OptimizerParams, PlanError, RobotModel, Trajectory};
 use rpar_sdk::error::Constraint;
@@ -41,7 +50,13 @@ pub struct TuningConfig {
     pub torque_kp_scale: f64,
     /// Kd factor after a velocity halt.
     pub velocity_kd_scale: f64,
+    /// Kp factor after an execution violation (Kd: its square root).
+    pub deviation_kp_scale: f64,
 }
+
+/// Checks a simulated run of a trajectory (see the module doc); an error
+/// stops the loop.
+pub type ExecutionCheck<'a> = &'a dyn Fn(&Trajectory, &SimReport) -> Result<MotionCheck, String>;
 
 impl Default for TuningConfig {
     fn default() -> Self {
@@ -53,6 +68,7 @@ impl Default for TuningConfig {
             torque_kd_scale: 0.7,
             torque_kp_scale: 0.85,
             velocity_kd_scale: 1.3,
+            deviation_kp_scale: 1.5,
         }
     }
 }
@@ -69,6 +85,18 @@ pub enum Outcome {
     },
     /// m_u > 1 stopped the simulation.
     Halted(Halt),
+    /// The run completed with m_u ≤ 1 but its motion violates a check: the
+    /// deepest violation, and how many there are.
+    Collides {
+        /// The deepest violation.
+        issue: MotionIssue,
+        /// Violations in all.
+        count: usize,
+        /// The largest m_u.
+        max_mu: f64,
+        /// The largest end-effector deviation (mm).
+        max_ee_deviation_mm: f64,
+    },
     /// The optimiser could not plan at this κ (the κ is skipped).
     PlanFailed(PlanError),
 }
@@ -101,6 +129,8 @@ pub struct Tuned {
     pub trajectory: Trajectory,
     /// Its simulation.
     pub report: SimReport,
+    /// The check of its executed motion, when the loop had one.
+    pub execution: Option<MotionCheck>,
 }
 
 /// Every attempt, and the result if one completed.
@@ -108,8 +138,11 @@ pub struct Tuned {
 pub struct TuningReport {
     /// All attempts, in order.
     pub attempts: Vec<Attempt>,
-    /// The first attempt that completed with m_u ≤ 1, if any.
+    /// The first attempt that completed with m_u ≤ 1 (and executed
+    /// without violation, when checked), if any.
     pub tuned: Option<Tuned>,
+    /// The check of the last run that completed but violated a check.
+    pub last_violation: Option<MotionCheck>,
 }
 
 /// Adjusts the gains after a halt (see the module doc).
@@ -126,17 +159,33 @@ pub fn adjust_gains(gains: &Gains, halt: &Halt, config: &TuningConfig) -> Gains 
     g
 }
 
+/// Stiffens the joint that lags most at the deepest violation of a run
+/// (see the module doc).
+pub fn adjust_gains_for_deviation(gains: &Gains, issue: &MotionIssue, report: &SimReport, config: &TuningConfig) -> Gains {
+    let mut g = gains.clone();
+    let k = ((issue.t_deepest / report.period).round().max(0.0) as usize).min(report.steps().saturating_sub(1));
+    let row = report.joint_error.row(k);
+    let j = (0..row.len()).max_by(|&a, &b| row[a].abs().total_cmp(&row[b].abs())).unwrap_or(0);
+    if j < g.kp.len() && j < g.kd.len() {
+        g.kp[j] *= config.deviation_kp_scale;
+        g.kd[j] *= config.deviation_kp_scale.sqrt();
+    }
+    g
+}
+
 /// Runs the loop on `path` with `optimizer` (see the module doc). The path
 /// is prepared once ([`Optimizer::prepare`]) for every κ of the ladder.
+/// `execution` checks each completed run's motion (`None`: m_u only).
 pub fn tune(
     robot: &dyn RobotModel,
     optimizer: &dyn Optimizer,
     path: &JointPath,
     limits: &Limits,
     config: &TuningConfig,
+    execution: Option<ExecutionCheck<'_>>,
 ) -> Result<TuningReport, TuningError> {
     let mut context = optimizer.prepare(robot, path, limits)?;
-    tune_prepared(robot, &mut *context, limits, config)
+    tune_prepared(robot, &mut *context, limits, config, execution)
 }
 
 /// [`tune`] on a path already prepared by the optimiser (`limits` must be
@@ -147,11 +196,13 @@ pub fn tune_prepared(
     context: &mut dyn OptimizerContext,
     limits: &Limits,
     config: &TuningConfig,
+    execution: Option<ExecutionCheck<'_>>,
 ) -> Result<TuningReport, TuningError> {
     if config.kappa_ladder.is_empty() || config.tries_per_kappa == 0 {
         return Err(TuningError::InvalidConfig("need at least one κ and one try per κ".into()));
     }
     let mut attempts = Vec::new();
+    let mut last_violation = None;
     for &kappa_tau in &config.kappa_ladder {
         let params = OptimizerParams { kappa_tau, ..config.params };
         let plan = match context.solve(&params) {
@@ -185,9 +236,22 @@ pub fn tune_prepared(
             };
             match &report.halt {
                 None => {
+                    let checked = match execution {
+                        Some(check) => Some(check(&plan, &report).map_err(|message| TuningError::Execution { kappa_tau, attempt: try_index, message })?),
+                        None => None,
+                    };
+                    let deepest = checked.as_ref().and_then(|c| c.issues.iter().max_by(|a, b| a.depth.total_cmp(&b.depth)).cloned());
+                    if let (Some(issue), Some(c)) = (deepest, checked.clone()) {
+                        let next = adjust_gains_for_deviation(&sim.gains, &issue, &report, config);
+                        attempt.outcome = Outcome::Collides { issue, count: c.issues.len(), max_mu: report.max_mu(), max_ee_deviation_mm: report.max_ee_deviation_mm() };
+                        attempts.push(attempt);
+                        last_violation = Some(c);
+                        sim.gains = next;
+                        continue;
+                    }
                     attempts.push(attempt);
-                    let tuned = Tuned { kappa_tau, gains: sim.gains.clone(), trajectory: plan, report };
-                    return Ok(TuningReport { attempts, tuned: Some(tuned) });
+                    let tuned = Tuned { kappa_tau, gains: sim.gains.clone(), trajectory: plan, report, execution: checked };
+                    return Ok(TuningReport { attempts, tuned: Some(tuned), last_violation });
                 }
                 Some(halt) => {
                     sim.gains = adjust_gains(&sim.gains, halt, config);
@@ -197,5 +261,5 @@ pub fn tune_prepared(
             }
         }
     }
-    Ok(TuningReport { attempts, tuned: None })
+    Ok(TuningReport { attempts, tuned: None, last_violation })
 }

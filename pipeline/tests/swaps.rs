@@ -148,7 +148,7 @@ fn the_ladder_and_the_tuning_loop_evaluate_the_path_dynamics_once_per_path() {
     robot.samples.store(0, Ordering::Relaxed);
     // The tuning loop over the ladder (several gain tries per κ): one pass.
     let config = TuningConfig { sim: SimConfig { control_period: 1e-3, ..SimConfig::for_robot(&robot) }, ..TuningConfig::default() };
-    let report = tune(&robot, &opt, &path, &limits, &config).unwrap();
+    let report = tune(&robot, &opt, &path, &limits, &config, None).unwrap();
     assert!(report.attempts.len() > 1, "the loop tried several settings");
     assert_eq!(robot.samples.load(Ordering::Relaxed), per_pass, "{} attempts, one path-dynamics pass", report.attempts.len());
 }

@@ -34,7 +34,7 @@ fn pd_halts_at_kappa_0_01_and_the_loop_finds_a_kappa_that_completes() {
     assert!(halt.time < plan.duration);
 
     let config = TuningConfig { sim: sim(), ..TuningConfig::default() };
-    let report = tune(&robot, &LogBarrierOptimizer, &path, &limits, &config).unwrap();
+    let report = tune(&robot, &LogBarrierOptimizer, &path, &limits, &config, None).unwrap();
     for a in &report.attempts {
         println!("κ_τ {:<6} try {} Kd {:?}: {:?}", a.kappa_tau, a.try_index, a.gains.kd, a.outcome);
     }

@@ -155,6 +155,59 @@ impl PathIssue {
     }
 }
 
+/// An executed motion (a simulation's control steps) for
+/// [`InteractionMode::check_motion`]: joint configurations at increasing
+/// times, each with the planned path parameter its reference was at.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Motion {
+    /// Times (s), increasing.
+    pub t: Vec<f64>,
+    /// Planned path parameter at each time, in [0, 1].
+    pub s: Vec<f64>,
+    /// The executed configuration at each time (rows).
+    pub q: JointTable,
+}
+
+/// A violation of an executed motion over a time range.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MotionIssue {
+    /// First time of the range (s).
+    pub t_start: f64,
+    /// Last time of the range (s).
+    pub t_end: f64,
+    /// Planned path parameter at `t_start`.
+    pub s_start: f64,
+    /// Planned path parameter at `t_end`.
+    pub s_end: f64,
+    /// Why.
+    pub reason: IssueReason,
+    /// The offending link (0 = base, dof = the last link, which carries the
+    /// tool and the mode's tool model).
+    pub link: usize,
+    /// The largest depth over the range (m): how far the checked volume
+    /// left the CFV, or how deep it went into the obstacle or the other link
+    /// (0 when the shapes only touch or the depth is not computable).
+    pub depth: f64,
+    /// The time of the largest depth (s).
+    pub t_deepest: f64,
+}
+
+/// What [`InteractionMode::check_motion`] found.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MotionCheck {
+    /// Every violation (empty: the motion executes collision-free).
+    pub issues: Vec<MotionIssue>,
+    /// Configurations checked: the control steps and the ones interpolated
+    /// between them (0: the mode checks no motion).
+    pub states: usize,
+    /// The smallest margin by which the checked volume stayed inside the
+    /// CFV over the motion (m; negative: it left it), when the mode has one.
+    pub volume_margin: Option<f64>,
+    /// The smallest distance of the robot (and tool model) to an obstacle
+    /// over the motion (m; 0 when they touched), when there are obstacles.
+    pub obstacle_clearance: Option<f64>,
+}
+
 /// The active providers a mode may use while handling an event.
 #[derive(Clone, Copy, Default)]
 pub struct ModeContext<'a> {
@@ -356,6 +409,15 @@ pub trait InteractionMode: Send {
         _ctx: &ModeContext<'_>,
     ) -> Result<SampledPath, ModeError> {
         Err(ModeError::Rejected("this mode does not sample paths for planning".into()))
+    }
+
+    /// Checks an executed motion (e.g. the simulated trajectory) like a
+    /// planned path: the mode's volumes, obstacles and self-collision at
+    /// every configuration, and between configurations finely enough that no
+    /// checked point moves more than a fraction of the mode's tolerance.
+    /// Default: nothing checked (`states == 0`).
+    fn check_motion(&self, _motion: &Motion, _ctx: &ModeContext<'_>) -> Result<MotionCheck, ModeError> {
+        Ok(MotionCheck::default())
     }
 
     /// The path the mode fits itself, when the interpolator's fit through

@@ -28,6 +28,19 @@ fn max_ee_speed(robot: &dyn RobotModel, traj: &Trajectory) -> f64 {
     best
 }
 
+/// The mode's check of the planned motion (the trajectory resampled at the
+/// control period, as the simulation tracks it): the planned margins next
+/// to the executed ones.
+fn planned_motion_check(planner: &Planner, traj: &Trajectory) -> Result<Option<rpar_sdk::mode::MotionCheck>, PlanFailure> {
+    let period = planner.sim_config().control_period;
+    let reference = crate::resample::resample(traj, period).map_err(|e| stage("check-execution")(&e))?;
+    let t: Vec<f64> = (0..reference.len()).map(|k| k as f64 * period).collect();
+    let s = t.iter().map(|&t| crate::simulate::execution::path_parameter_at(traj, t)).collect();
+    let motion = rpar_sdk::mode::Motion { t, s, q: reference.q().clone() };
+    let check = planner.mode.check_motion(&motion, &planner.context()).map_err(|e| stage("check-execution")(&e))?;
+    Ok((check.states > 0).then_some(check))
+}
+
 fn table_max(t: &rpar_sdk::JointTable) -> f64 {
     t.iter_rows().flat_map(|r| r.iter()).fold(0.0_f64, |m, v| m.max(v.abs()))
 }
@@ -102,8 +115,9 @@ pub fn run_planner(planner: &Planner, out_dir: &Path) -> Result<PlanReport, Plan
     // One prepared path for the tuning loop and the κ ladder.
     let context = planner.plan_context();
     let mut prepared = planner.optimizer.prepare(robot, jp, robot.limits()).map_err(|e| stage("optimise")(&e))?;
+    let mut tuning = None;
     if tuning_on {
-        let t = context.tune_prepared(&mut *prepared)?;
+        let t = context.tune_prepared(&mut *prepared, &*planner.mode)?;
         report.tuning = Some(tuning_summary(&t));
         match &t.tuned {
             Some(tuned) => {
@@ -118,8 +132,19 @@ pub fn run_planner(planner: &Planner, out_dir: &Path) -> Result<PlanReport, Plan
                 });
             }
         }
+        tuning = Some(t);
     }
     report.max_mu = report.simulation.as_ref().map(|s| s.max_mu);
+    // The executed motion of the reported simulation, checked like the path.
+    let executed = match &tuning {
+        Some(t) => t.tuned.as_ref().and_then(|x| x.execution.clone()).or_else(|| t.last_violation.clone()),
+        None => r.execution.clone(),
+    }
+    .or_else(|| r.execution.clone());
+    if let Some(check) = &executed {
+        let planned = planned_motion_check(planner, &program)?;
+        report.execution = Some(execution_report(check, planned.as_ref(), &r.stamps));
+    }
     if planner.task.plan.ladder {
         for (&kt, t) in KAPPA_TAU_LADDER.iter().zip(context.ladder(&mut *prepared, &KAPPA_TAU_LADDER)) {
             let t = t?;

@@ -3,10 +3,10 @@
 
 use std::sync::Arc;
 
-use rpar_sdk::mode::{ModeContext, SampledPath};
+use rpar_sdk::mode::{ModeContext, MotionCheck, SampledPath};
 use rpar_sdk::{GeometricPath, InteractionMode, Interpolator, JointPath, Optimizer, OptimizerContext, OptimizerParams, RobotModel, Trajectory};
 
-use crate::simulate::{SimConfig, SimReport, simulate_trajectory};
+use crate::simulate::{SimConfig, SimReport, check_execution, simulate_trajectory};
 use crate::tuning::{TuningConfig, TuningReport, tune_prepared};
 use super::*;
 
@@ -33,6 +33,8 @@ pub struct Replan {
     pub points: Vec<nalgebra::Point3<f64>>,
     /// Joint path, trajectory and simulation, when the checks passed.
     pub plan: Option<(JointPath, Trajectory, Option<SimReport>)>,
+    /// The mode's check of the simulated motion, when simulated.
+    pub execution: Option<MotionCheck>,
 }
 
 /// The providers and settings of a re-plan without the mode (cheap to
@@ -80,7 +82,11 @@ impl PlanContext {
             }
             _ => None,
         };
-        Ok(Replan { path, samples, stamps, points: req.points, plan })
+        let execution = match &plan {
+            Some((_, traj, Some(sim))) => Some(check_execution(mode, &ctx, traj, sim).map_err(|e| stage("check-execution")(&e))?),
+            _ => None,
+        };
+        Ok(Replan { path, samples, stamps, points: req.points, plan, execution })
     }
 
     /// The simulation settings of the task (gains: the task's, else the
@@ -103,16 +109,17 @@ impl PlanContext {
     }
 
     /// The §4.5.3 loop on `jp` (thesis ladder unless the task gives one):
-    /// simulate, adjust the gains of the halting joint up to k times, then
-    /// re-plan with the next larger κ_τ.
-    pub fn tune(&self, jp: &JointPath) -> Result<TuningReport, PlanFailure> {
+    /// simulate, adjust the gains of the halting (or lagging) joint up to k
+    /// times, then re-plan with the next larger κ_τ; a run counts only when
+    /// `mode`'s check of its motion passes too.
+    pub fn tune(&self, jp: &JointPath, mode: &dyn InteractionMode) -> Result<TuningReport, PlanFailure> {
         let mut context = self.optimizer.prepare(&*self.robot, jp, self.robot.limits()).map_err(|e| stage("optimise")(&e))?;
-        self.tune_prepared(&mut *context)
+        self.tune_prepared(&mut *context, mode)
     }
 
     /// [`tune`](Self::tune) on a path the optimiser has prepared
     /// ([`Optimizer::prepare`] with the robot's limits).
-    pub fn tune_prepared(&self, context: &mut dyn OptimizerContext) -> Result<TuningReport, PlanFailure> {
+    pub fn tune_prepared(&self, context: &mut dyn OptimizerContext, mode: &dyn InteractionMode) -> Result<TuningReport, PlanFailure> {
         let t = &self.task.sim.tuning;
         let mut config = TuningConfig {
             params: OptimizerParams { kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() },
@@ -123,7 +130,9 @@ impl PlanContext {
         if let Some(l) = &t.kappa_ladder {
             config.kappa_ladder = l.clone();
         }
-        tune_prepared(&*self.robot, context, self.robot.limits(), &config).map_err(|e| stage("tune")(&e))
+        let ctx = self.mode_context();
+        let check = |traj: &Trajectory, sim: &SimReport| check_execution(mode, &ctx, traj, sim).map_err(|e| e.to_string());
+        tune_prepared(&*self.robot, context, self.robot.limits(), &config, Some(&check)).map_err(|e| stage("tune")(&e))
     }
 
     /// The trajectory of the prepared path at every κ_τ of `kappas` (κ_v of

@@ -24,11 +24,11 @@ pub use artifacts::{run_plan, run_plan_with, run_planner};
 pub use context::{PlanContext, Replan, TaskSettings};
 pub use failure::PlanFailure;
 pub use planner::Planner;
-pub use report::{AttemptReport, ChecksReport, HaltReport, IssueReport, KappaRow, PlanReport, SimSummary, TuningSummary, reason_text};
+pub use report::{AttemptReport, ChecksReport, ExecutionIssueReport, ExecutionReport, HaltReport, IssueReport, KappaRow, PlanReport, SimSummary, TuningSummary, reason_text};
 
 pub(crate) use context::segment_of;
 pub(crate) use failure::stage;
-pub(crate) use report::{halt_summary, sim_summary, tuning_summary};
+pub(crate) use report::{execution_report, halt_summary, sim_summary, tuning_summary};
 
 /// Where the repository's `assets/` folder is, as seen from this crate.
 pub fn repo_assets_root() -> PathBuf {

@@ -166,7 +166,7 @@ impl Planner {
 
     /// The §4.5.3 loop (see [`PlanContext::tune`]).
     pub fn tune(&self, jp: &JointPath) -> Result<TuningReport, PlanFailure> {
-        self.plan_context().tune(jp)
+        self.plan_context().tune(jp, &*self.mode)
     }
 
     pub(crate) fn issues(&self, r: &Replan) -> Vec<IssueReport> {

@@ -1,7 +1,7 @@
 //! The report of `rpar plan` (`report.json`) and its summaries of the
 //! simulation and the §4.5.3 loop.
 
-use rpar_sdk::mode::IssueReason;
+use rpar_sdk::mode::{IssueReason, MotionCheck, MotionIssue};
 use serde::{Deserialize, Serialize};
 
 use crate::simulate::{Halt, SimReport};
@@ -99,7 +99,8 @@ pub struct AttemptReport {
     pub kd: Vec<f64>,
     /// Planned duration (s), when the plan succeeded.
     pub duration_s: Option<f64>,
-    /// `completed`, `halted` or `plan-failed`.
+    /// `completed`, `halted`, `collides` (completed, but the executed
+    /// motion violates a check) or `plan-failed`.
     pub outcome: String,
     /// max m_u (completed) or m_u at the halt.
     pub max_mu: Option<f64>,
@@ -128,6 +129,115 @@ pub struct TuningSummary {
     pub attempts: Vec<AttemptReport>,
     /// One line: the result, or that no κ of the ladder completed.
     pub result: String,
+}
+
+/// One violation of the executed (simulated) motion, located in time and
+/// on the planned path.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExecutionIssueReport {
+    /// Time range (s).
+    pub t_start_s: f64,
+    /// End of the time range (s).
+    pub t_end_s: f64,
+    /// Planned path parameter range the motion was meant to be on.
+    pub s_start: f64,
+    /// End of that range.
+    pub s_end: f64,
+    /// Spline segment of `s_start` (as in the checks).
+    pub segment: usize,
+    /// Why.
+    pub reason: IssueReason,
+    /// The offending link (robot numbering, 0 = base; the last link carries
+    /// the tool model).
+    pub link: usize,
+    /// Largest depth (mm): outside the CFV, or into the obstacle / link.
+    pub depth_mm: f64,
+    /// Time of the largest depth (s).
+    pub t_deepest_s: f64,
+    /// One line for people.
+    pub description: String,
+}
+
+/// The check of the executed (simulated) motion of the reported
+/// simulation: the planned path's checks, on where the robot really goes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExecutionReport {
+    /// No violation.
+    pub collision_free: bool,
+    /// Configurations checked (control steps and interpolated ones; 0: the
+    /// mode checks no motion).
+    pub states: usize,
+    /// Smallest margin inside the CFV over the motion (mm; negative: it left).
+    pub volume_margin_mm: Option<f64>,
+    /// Smallest margin inside the CFV of the planned path at the same
+    /// configurations' references (mm), for comparison.
+    pub planned_volume_margin_mm: Option<f64>,
+    /// Smallest distance to an obstacle (mm).
+    pub obstacle_clearance_mm: Option<f64>,
+    /// Every violation.
+    pub issues: Vec<ExecutionIssueReport>,
+    /// One line for people.
+    pub summary: String,
+}
+
+/// The report of an executed motion's check (`stamps`: the segment
+/// boundaries; `planned`: the same check of the reference motion).
+pub fn execution_report(check: &MotionCheck, planned: Option<&MotionCheck>, stamps: &[f64]) -> ExecutionReport {
+    let mm = |v: Option<f64>| v.map(|m| m * 1e3);
+    let issues: Vec<ExecutionIssueReport> = check
+        .issues
+        .iter()
+        .map(|i| ExecutionIssueReport {
+            t_start_s: i.t_start,
+            t_end_s: i.t_end,
+            s_start: i.s_start,
+            s_end: i.s_end,
+            segment: super::segment_of(stamps, i.s_start),
+            reason: i.reason.clone(),
+            link: i.link,
+            depth_mm: i.depth * 1e3,
+            t_deepest_s: i.t_deepest,
+            description: motion_issue_text(i),
+        })
+        .collect();
+    let summary = if check.states == 0 {
+        "the mode checks no executed motion".to_owned()
+    } else if let Some(worst) = check.issues.iter().max_by(|a, b| a.depth.total_cmp(&b.depth)) {
+        format!("the executed motion violates {} check(s); deepest: {}", check.issues.len(), motion_issue_text(worst))
+    } else {
+        let mut parts = vec![format!("the executed motion is collision-free ({} configurations checked", check.states)];
+        if let Some(m) = check.volume_margin {
+            parts.push(format!("≥ {:.2} mm inside the CFV", m * 1e3));
+        }
+        if let Some(c) = check.obstacle_clearance {
+            parts.push(format!("≥ {:.1} mm from obstacles", c * 1e3));
+        }
+        parts.join(", ") + ")"
+    };
+    ExecutionReport {
+        collision_free: check.issues.is_empty(),
+        states: check.states,
+        volume_margin_mm: mm(check.volume_margin),
+        planned_volume_margin_mm: planned.and_then(|p| mm(p.volume_margin)),
+        obstacle_clearance_mm: mm(check.obstacle_clearance),
+        issues,
+        summary,
+    }
+}
+
+/// One line about an execution violation.
+pub fn motion_issue_text(i: &MotionIssue) -> String {
+    format!(
+        "t = {:.3} … {:.3} s (s = {:.3} … {:.3}): link {}: {}, {:.2} mm deep at t = {:.3} s",
+        i.t_start,
+        i.t_end,
+        i.s_start,
+        i.s_end,
+        i.link,
+        i.reason,
+        i.depth * 1e3,
+        i.t_deepest
+    )
 }
 
 /// `report.json`.
@@ -162,6 +272,9 @@ pub struct PlanReport {
     /// The final simulation: the completed run of the tuning loop, or the
     /// last halt (or the single run when the loop is off).
     pub simulation: Option<SimSummary>,
+    /// The check of the reported simulation's executed motion.
+    #[serde(default)]
+    pub execution: Option<ExecutionReport>,
     /// The §4.5.3 tuning loop (attempts and result).
     pub tuning: Option<TuningSummary>,
     /// κ_τ of the trajectory written to the program files (the one the
@@ -230,6 +343,13 @@ pub(crate) fn tuning_summary(t: &TuningReport) -> TuningSummary {
                     format!("{head}: completed, max m_u {max_mu:.3}, max EE deviation {max_ee_deviation_mm:.2} mm"),
                 ),
                 Outcome::Halted(h) => ("halted", Some(h.mu), None, Some(halt_report(h)), format!("{head}: {h}")),
+                Outcome::Collides { issue, count, max_mu, max_ee_deviation_mm } => (
+                    "collides",
+                    Some(*max_mu),
+                    Some(*max_ee_deviation_mm),
+                    None,
+                    format!("{head}: completed with max m_u {max_mu:.3} but the executed motion violates {count} check(s); deepest: {}", motion_issue_text(issue)),
+                ),
                 Outcome::PlanFailed(e) => ("plan-failed", None, None, None, format!("{head}: no plan: {e}")),
             };
             AttemptReport {
@@ -254,6 +374,11 @@ pub(crate) fn tuning_summary(t: &TuningReport) -> TuningSummary {
             attempts.len(),
             x.report.max_mu(),
             x.report.max_ee_deviation_mm()
+        ),
+        None if t.attempts.iter().any(|a| matches!(a.outcome, Outcome::Collides { .. })) => format!(
+            "no setting of the ladder executes collision-free in {} attempts; last: {}",
+            attempts.len(),
+            attempts.last().map(|a| a.description.as_str()).unwrap_or("none")
         ),
         None => format!(
             "no κ_τ of the ladder completed in {} attempts; last: {}",

@@ -25,10 +25,12 @@
 //! ```
 
 pub mod controller;
+pub mod execution;
 pub mod integrator;
 pub mod report;
 
 pub use controller::{ControlInput, ControlLaw, Controller, Gains};
+pub use execution::{check_execution, executed_motion};
 pub use integrator::{Integrator, State};
 pub use report::{Halt, SimReport, normalised_measure};
 

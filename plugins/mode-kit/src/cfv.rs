@@ -254,6 +254,41 @@ impl Cfv {
         reach >= 0.0 && self.any_within(x, reach)
     }
 
+    /// Distance from `x` to the nearest sphere centre, `None` for an empty
+    /// CFV. Reads the 3×3×3 cells around `x` (every centre within one cell
+    /// edge of `x` is binned there) and falls back to all centres when none
+    /// is that near: for depths of violations, not for the hot path.
+    pub fn nearest_centre_distance(&self, x: &Point3<f64>) -> Option<f64> {
+        let d = |c: &[f64; 3]| ((x.x - c[0]).powi(2) + (x.y - c[1]).powi(2) + (x.z - c[2]).powi(2)).sqrt();
+        let mut best = self.centres[self.indexed..].iter().map(|c| d(&[c.x, c.y, c.z])).fold(f64::INFINITY, f64::min);
+        let u = [0, 1, 2].map(|k| (x[k] - self.origin[k]) / self.cell);
+        let inside = self.indexed > 0 && (0..3).all(|k| u[k] >= 0.0 && u[k] < self.dims[k] as f64);
+        if inside {
+            let i = [0, 1, 2].map(|k| u[k] as usize);
+            for z in i[2].saturating_sub(1)..=(i[2] + 1).min(self.dims[2] - 1) {
+                for y in i[1].saturating_sub(1)..=(i[1] + 1).min(self.dims[1] - 1) {
+                    for xi in i[0].saturating_sub(1)..=(i[0] + 1).min(self.dims[0] - 1) {
+                        let f = self.flat([xi, y, z]);
+                        for c in &self.binned[self.starts[f] as usize..self.starts[f + 1] as usize] {
+                            best = best.min(d(c));
+                        }
+                    }
+                }
+            }
+        }
+        if !(inside && best <= self.cell) {
+            best = best.min(self.centres[..self.indexed].iter().map(|c| d(&[c.x, c.y, c.z])).fold(f64::INFINITY, f64::min));
+        }
+        best.is_finite().then_some(best)
+    }
+
+    /// How far the ball B(x, r) lies inside one sphere of the CFV (m):
+    /// `r0 − r − min |c − x|`; negative when it is outside every sphere
+    /// (by that much, towards the nearest one). `None` for an empty CFV.
+    pub fn ball_margin(&self, x: &Point3<f64>, r: f64) -> Option<f64> {
+        self.nearest_centre_distance(x).map(|d| self.r0 - r - d)
+    }
+
     /// Whether every point is in the CFV.
     pub fn contains_all(&self, points: &[Point3<f64>]) -> bool {
         points.iter().all(|p| self.contains(p))
@@ -293,6 +328,26 @@ mod tests {
             assert_eq!(whole.contains(&x), brute(&centres, 0.03, &x), "at {x:?}");
             assert_eq!(swept.contains(&x), brute(&centres, 0.03, &x), "at {x:?}");
             assert_eq!(swept.contains_ball(&x, 0.01), brute(&centres, 0.02, &x), "ball at {x:?}");
+        }
+    }
+
+    #[test]
+    fn nearest_centre_agrees_with_brute_force() {
+        let mut seed = 777u64;
+        let centres: Vec<Point3<f64>> = (0..800).map(|_| Point3::new(lcg(&mut seed) * 0.6, lcg(&mut seed) * 0.6, lcg(&mut seed) * 0.3)).collect();
+        let mut swept = Cfv::empty(0.02).expect("empty");
+        assert_eq!(swept.nearest_centre_distance(&Point3::origin()), None);
+        for c in &centres {
+            swept.push(*c).expect("finite");
+        }
+        for _ in 0..3000 {
+            // Points inside the volume's box and up to twice as far out.
+            let x = Point3::new(lcg(&mut seed) * 1.6, lcg(&mut seed) * 1.6, lcg(&mut seed) * 0.9);
+            let brute = centres.iter().map(|c| (c - x).norm()).fold(f64::INFINITY, f64::min);
+            let got = swept.nearest_centre_distance(&x).expect("non-empty");
+            assert!((got - brute).abs() < 1e-12, "at {x:?}: {got} vs {brute}");
+            let m = swept.ball_margin(&x, 0.005).expect("non-empty");
+            assert_eq!(m >= 0.0, swept.contains_ball(&x, 0.005), "margin sign is containment at {x:?}");
         }
     }
 

@@ -9,7 +9,7 @@
 use nalgebra::Isometry3;
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::math::{Pose3, Rot3, Vec3};
-use parry3d_f64::query::intersection_test;
+use parry3d_f64::query::{contact, distance, intersection_test};
 use parry3d_f64::shape::{Ball, Capsule, Cuboid, Cylinder, Shape, SharedShape, TriMesh};
 use rpar_sdk::robot::{LinkGeometry, LinkShape};
 
@@ -85,6 +85,17 @@ impl Hit {
             Hit::Obstacle(index) => rpar_sdk::mode::IssueReason::Obstacle { index },
         }
     }
+}
+
+/// A collision at one configuration with the link and the depth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact {
+    /// What collides.
+    pub hit: Hit,
+    /// The link (for a self-collision, the farther one from the base).
+    pub link: usize,
+    /// Penetration depth (m); 0 when parry has no depth for the shape pair.
+    pub depth: f64,
 }
 
 /// The robot's collision model, the collision matrix and the static obstacles.
@@ -173,17 +184,7 @@ impl Collider {
     /// (index 0 = link 1). At most one hit per link pair and per obstacle.
     pub fn hits(&self, link_frames: &[Isometry3<f64>], out: &mut Vec<Hit>) {
         out.clear();
-        let frame = |owner: usize| -> Pose3 {
-            if owner == 0 { Pose3::identity() } else { convert::pose(&link_frames[(owner - 1).min(link_frames.len().saturating_sub(1))]) }
-        };
-        let world: Vec<(Pose3, Aabb)> = self
-            .links
-            .iter()
-            .map(|l| {
-                let p = frame(l.owner) * l.offset;
-                (p, l.shape.compute_aabb(&p))
-            })
-            .collect();
+        let world = self.world(link_frames);
         for &(i, j) in &self.pairs {
             let (a, b) = (self.links[i].owner, self.links[j].owner);
             let hit = Hit::SelfCollision(a.min(b), a.max(b));
@@ -212,7 +213,110 @@ impl Collider {
     }
 }
 
+impl Collider {
+    fn world(&self, link_frames: &[Isometry3<f64>]) -> Vec<(Pose3, Aabb)> {
+        let frame = |owner: usize| -> Pose3 {
+            if owner == 0 { Pose3::identity() } else { convert::pose(&link_frames[(owner - 1).min(link_frames.len().saturating_sub(1))]) }
+        };
+        self.links
+            .iter()
+            .map(|l| {
+                let p = frame(l.owner) * l.offset;
+                (p, l.shape.compute_aabb(&p))
+            })
+            .collect()
+    }
+
+    /// Every collision at one configuration (as [`hits`](Self::hits)) with
+    /// its link and penetration depth, and the smallest distance of a
+    /// checked link to an obstacle (`None` without obstacles; 0 when one
+    /// touches). For checking executed motions, where depth and clearance
+    /// are reported; slower than [`hits`](Self::hits).
+    pub fn contacts(&self, link_frames: &[Isometry3<f64>], out: &mut Vec<Contact>) -> Option<f64> {
+        out.clear();
+        let world = self.world(link_frames);
+        let depth = |p1: &Pose3, g1: &dyn Shape, p2: &Pose3, g2: &dyn Shape| -> f64 {
+            match contact(p1, g1, p2, g2, 0.0) {
+                Ok(Some(c)) => (-c.dist).max(0.0),
+                _ => 0.0,
+            }
+        };
+        for &(i, j) in &self.pairs {
+            let (a, b) = (self.links[i].owner, self.links[j].owner);
+            let hit = Hit::SelfCollision(a.min(b), a.max(b));
+            if !world[i].1.intersects(&world[j].1) {
+                continue;
+            }
+            let (li, lj) = (&*self.links[i].shape, &*self.links[j].shape);
+            if intersection_test(&world[i].0, li, &world[j].0, lj).map(|r| r.intersecting).unwrap_or(false) {
+                let d = depth(&world[i].0, li, &world[j].0, lj);
+                match out.iter_mut().find(|c| c.hit == hit) {
+                    Some(c) => c.depth = c.depth.max(d),
+                    None => out.push(Contact { hit, link: a.max(b), depth: d }),
+                }
+            }
+        }
+        let mut clearance: Option<f64> = None;
+        for (o, _) in &self.obstacles {
+            for (i, l) in self.links.iter().enumerate() {
+                if l.owner == 0 || self.no_obstacle_check.contains(&l.owner) {
+                    continue;
+                }
+                let gap = distance(&world[i].0, &*l.shape, &o.offset, &*o.shape).map(|d| d.distance).unwrap_or(f64::INFINITY);
+                clearance = Some(clearance.map_or(gap, |c| c.min(gap)));
+                if gap <= 0.0 {
+                    let d = depth(&world[i].0, &*l.shape, &o.offset, &*o.shape);
+                    let hit = Hit::Obstacle(o.owner);
+                    match out.iter_mut().find(|c| c.hit == hit) {
+                        Some(c) if c.depth >= d => {}
+                        Some(c) => *c = Contact { hit, link: l.owner, depth: d },
+                        None => out.push(Contact { hit, link: l.owner, depth: d }),
+                    }
+                }
+            }
+        }
+        clearance.filter(|c| c.is_finite())
+    }
+}
+
 /// A parry shape as `&dyn Shape` (for callers building obstacles).
 pub fn as_shape(s: &SharedShape) -> &dyn Shape {
     &**s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rpar_sdk::robot::LinkShape;
+
+    fn ball(link: usize, r: f64) -> LinkGeometry {
+        LinkGeometry { link, offset: Isometry3::identity(), shape: LinkShape::Sphere { radius: r } }
+    }
+
+    #[test]
+    fn contacts_have_the_closed_form_depths_and_clearance() {
+        // Three ball links; links 1 and 3 (not adjacent) overlap by 0.02 m,
+        // link 2 reaches 0.01 m into a ball obstacle, link 3 stays 0.05 m clear of it.
+        let geometry = [ball(1, 0.05), ball(2, 0.04), ball(3, 0.05)];
+        let obstacle = (SharedShape::new(Ball::new(0.1)), Isometry3::translation(0.0, 1.0, 0.0));
+        let col = Collider::new(3, &geometry, vec![obstacle], &[]).expect("balls");
+        let frames = [Isometry3::translation(0.0, 0.0, 0.0), Isometry3::translation(0.0, 0.87, 0.0), Isometry3::translation(0.08, 0.0, 0.0)];
+        let mut out = Vec::new();
+        let clearance = col.contacts(&frames, &mut out).expect("an obstacle");
+        let mut hits = Vec::new();
+        col.hits(&frames, &mut hits);
+        assert_eq!(out.iter().map(|c| c.hit).collect::<Vec<_>>(), hits, "the same hits as the fast check");
+        let s = out.iter().find(|c| c.hit == Hit::SelfCollision(1, 3)).expect("1–3 overlap");
+        assert_eq!(s.link, 3);
+        assert!((s.depth - 0.02).abs() < 1e-9, "ball–ball depth r1 + r3 − d = 0.02, got {}", s.depth);
+        let o = out.iter().find(|c| c.hit == Hit::Obstacle(0)).expect("link 2 in the obstacle");
+        assert_eq!(o.link, 2);
+        assert!((o.depth - 0.01).abs() < 1e-9, "0.04 + 0.1 − 0.13 = 0.01, got {}", o.depth);
+        assert_eq!(clearance, 0.0, "a touching link makes the clearance 0");
+        // Moved apart: no contact, and the clearance is the nearest gap (link 2: 0.2 − 0.14).
+        let apart = [frames[0], Isometry3::translation(0.0, 0.7, 0.0), Isometry3::translation(0.3, 0.0, 0.0)];
+        let clearance = col.contacts(&apart, &mut out).expect("an obstacle");
+        assert!(out.is_empty(), "{out:?}");
+        assert!((clearance - 0.16).abs() < 1e-9, "0.3 − 0.14 = 0.16, got {clearance}");
+    }
 }

@@ -14,6 +14,8 @@
 //!   each sample seeded by the previous one, a joint step above
 //!   [`BRANCH_JUMP_RAD`] reported as a branch jump.
 //! * [`issues`]: failed checks merged into parameter ranges ([`IssueRuns`]).
+//! * [`motion`]: an executed motion checked like a planned path, densified
+//!   between control steps, failures as time ranges with depths.
 //! * [`section`]: file-edge types of task sections (mm, deg in the field
 //!   names): points, obstacles.
 //! * [`convert`]: nalgebra ↔ parry.
@@ -23,11 +25,13 @@ pub mod cfv;
 pub mod collision;
 pub mod convert;
 pub mod issues;
+pub mod motion;
 pub mod obstacle;
 pub mod section;
 
 pub use branch::{BRANCH_JUMP_RAD, BranchIk};
 pub use cfv::{Cfv, CfvError};
-pub use collision::{Collider, Hit, ShapeError};
+pub use collision::{Collider, Contact, Hit, ShapeError};
 pub use issues::IssueRuns;
+pub use motion::{MotionWalk, StateCheck, Violation, check_motion};
 pub use obstacle::Obstacle;

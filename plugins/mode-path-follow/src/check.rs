@@ -96,6 +96,36 @@ pub fn check_ruling(tip: &Point3<f64>, w: &Vector3<f64>, nu: f64, model: &SweepM
     None
 }
 
+/// The margins of one ruling, for checking an executed motion: how far the
+/// swept capsule stays inside the CFV (m; negative: outside, by that much)
+/// and its clearance to the nearest obstacle with that obstacle's index
+/// (m; negative: penetration), over the same test points as [`check_ruling`].
+pub fn ruling_margins(tip: &Point3<f64>, w: &Vector3<f64>, nu: f64, model: &SweepModel, cfv: Option<&Cfv>, obstacles: &[Obstacle]) -> (Option<f64>, Option<(f64, usize)>) {
+    let h = model.spacing.max(1e-4);
+    let steps = (nu / h).ceil().max(1.0) as usize;
+    let h = nu / steps as f64;
+    let r = model.tool_radius + 0.5 * h;
+    let cfv_len = model.cfv_length.unwrap_or(nu).min(nu);
+    let (mut volume, mut clearance): (Option<f64>, Option<(f64, usize)>) = (None, None);
+    for i in 0..=steps {
+        let d = i as f64 * h;
+        let x = tip + w * d;
+        if let Some(cfv) = cfv
+            && d <= cfv_len + 1e-12
+            && let Some(m) = cfv.ball_margin(&x, r)
+        {
+            volume = Some(volume.map_or(m, |v| v.min(m)));
+        }
+        for (index, o) in obstacles.iter().enumerate() {
+            let gap = o.distance(&x) - r;
+            if clearance.is_none_or(|(c, _)| gap < c) {
+                clearance = Some((gap, index));
+            }
+        }
+    }
+    (volume, clearance)
+}
+
 /// Checks every ruling of `surface` and groups failures into ranges.
 pub fn check_surface(surface: &RuledSurface, model: &SweepModel, cfv: Option<&Cfv>, obstacles: &[Obstacle], control_points: &[ControlPoint]) -> Vec<SweepIssue> {
     let mut issues: Vec<SweepIssue> = Vec::new();

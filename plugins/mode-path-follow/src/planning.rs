@@ -9,11 +9,11 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use nalgebra::{Point3, UnitQuaternion, Vector3};
-use rpar_mode_kit::{BranchIk, Collider, IssueRuns};
-use rpar_sdk::mode::{IssueReason, ModePath, SampledPath};
+use rpar_mode_kit::{BranchIk, Collider, IssueRuns, MotionWalk, Violation};
+use rpar_sdk::mode::{IssueReason, ModePath, Motion, MotionCheck, SampledPath};
 use rpar_sdk::{Frame, GeometricPath, JointTable, ModeError, Pose, RobotModel};
 
-use crate::check::{SweepReason, check_ruling};
+use crate::check::{SweepReason, check_ruling, ruling_margins};
 use crate::indicatrix::indicatrix;
 use crate::task::tracking_accuracy;
 use crate::workflow::PathFollowMode;
@@ -141,6 +141,45 @@ pub fn sample(mode: &PathFollowMode, path: &dyn GeometricPath, s: &[f64], robot:
         poses.push(pose);
     }
     Ok(SampledPath { s: s.to_vec(), poses, q: all_ok.then_some(q), issues: issues.into_issues() })
+}
+
+/// Checks an executed motion (see `InteractionMode::check_motion`): the
+/// swept tool capsule along the ruling of the end-effector pose the robot
+/// reaches (W = −z_E, eq. 5.7) against the CFV and the obstacles, and the
+/// links against each other and the obstacles (the last link through the
+/// capsule only, as in [`sample`]). Walked in steps of at most half the
+/// tool radius at any capsule point.
+pub fn check_executed(mode: &PathFollowMode, motion: &Motion, robot: &dyn RobotModel) -> Result<MotionCheck, ModeError> {
+    let nd = robot.dof();
+    let cfv = (!mode.cfv().is_empty()).then_some(mode.cfv());
+    let (nu, sweep, obstacles) = (mode.nu(), &mode.settings().sweep, &mode.settings().obstacles);
+    let collider = Collider::new(nd, &robot.collision_geometry(), obstacles.iter().map(|o| o.to_parry()).collect(), &[])
+        .map_err(|e| ModeError::Rejected(format!("robot collision model: {e}")))?
+        .skip_obstacles_for(nd);
+    let step = cfv.map_or(sweep.tool_radius, |c| c.radius().min(sweep.tool_radius)) * 0.5;
+    let walk = MotionWalk { max_step: step.max(1e-4), tool_reach: nu };
+    let mut contacts = Vec::new();
+    rpar_mode_kit::check_motion(robot, motion, walk, |poses, state| {
+        let e = &poses.end_effector;
+        let tip = Point3::from(e.translation.vector);
+        let w = -(e.rotation * Vector3::z());
+        let (volume, clearance) = ruling_margins(&tip, &w, nu, sweep, cfv, obstacles);
+        state.volume_margin = volume;
+        if let Some(m) = volume.filter(|m| *m < 0.0) {
+            state.violations.push(Violation { reason: IssueReason::OutsideVolume, link: nd, depth: -m });
+        }
+        if let Some((gap, index)) = clearance.filter(|(g, _)| *g < 0.0) {
+            state.violations.push(Violation { reason: IssueReason::Obstacle { index }, link: nd, depth: -gap });
+        }
+        let links = collider.contacts(&poses.links, &mut contacts);
+        let capsule = clearance.map(|(g, _)| g.max(0.0));
+        state.obstacle_clearance = match (links, capsule) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        state.violations.extend(contacts.iter().map(|c| Violation { reason: c.hit.reason(), link: c.link, depth: c.depth }));
+        Ok(())
+    })
 }
 
 /// Report figures: tracking accuracy of the fitted curve against the

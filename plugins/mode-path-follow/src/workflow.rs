@@ -708,6 +708,11 @@ impl InteractionMode for PathFollowMode {
         crate::planning::sample(self, path, s, robot)
     }
 
+    fn check_motion(&self, motion: &rpar_sdk::mode::Motion, ctx: &ModeContext<'_>) -> Result<rpar_sdk::mode::MotionCheck, ModeError> {
+        let robot = ctx.robot.ok_or_else(|| ModeError::Rejected("no active robot model".into()))?;
+        crate::planning::check_executed(self, motion, robot)
+    }
+
     fn load_task_section(&mut self, ron_text: &str, ctx: &ModeContext<'_>) -> Result<ModeResponse, SectionError> {
         crate::section::load_section(self, ron_text, ctx)
     }

@@ -14,7 +14,7 @@ use super::robot::{RemoteRobot, RobotServer};
 use super::wire::{Answer, Remote, ServeMut, lend, own, own_mut};
 use crate::error::{ModeError, PluginFault};
 use crate::interp::Interpolator;
-use crate::mode::{InteractionMode, ModeContext, ModePath, ModeResponse, ParamValue, Parameter, PathIssue, PathRequest, ProbeEvent, SampledPath, SectionError, StepInfo};
+use crate::mode::{InteractionMode, ModeContext, Motion, MotionCheck, ModePath, ModeResponse, ParamValue, Parameter, PathIssue, PathRequest, ProbeEvent, SampledPath, SectionError, StepInfo};
 use crate::overlay::Overlay;
 use crate::path::GeometricPath;
 use crate::robot::RobotModel;
@@ -46,6 +46,7 @@ pub enum ModeCall {
     ReportMetrics(Lent),
     Snapshot,
     MotionIsInput,
+    CheckMotion(Motion, Lent),
 }
 
 /// The plugin-side context rebuilt from lent objects.
@@ -122,6 +123,7 @@ impl ServeMut for ModeServer {
                 None => Answer::value(&false),
             },
             ModeCall::MotionIsInput => Answer::value(&mode.motion_is_input()),
+            ModeCall::CheckMotion(motion, lent) => Answer::value(&mode.check_motion(&motion, &Context::from(lent, args)?.get())),
         }
     }
 }
@@ -249,5 +251,18 @@ impl InteractionMode for RemoteMode {
 
     fn motion_is_input(&self) -> bool {
         self.plain("motion_is_input", ModeCall::MotionIsInput).unwrap_or(true)
+    }
+
+    fn check_motion(&self, motion: &Motion, ctx: &ModeContext<'_>) -> Result<MotionCheck, ModeError> {
+        let check = self.call_in::<Result<MotionCheck, ModeError>>("check_motion", |l| ModeCall::CheckMotion(motion.clone(), l), None, ctx)?.0?;
+        let bad = |m: String| ModeError::Plugin(self.remote.fault("check_motion", m));
+        let finite = |v: Option<f64>| v.is_none_or(f64::is_finite);
+        if !finite(check.volume_margin) || !finite(check.obstacle_clearance) {
+            return Err(bad("a margin is not finite".into()));
+        }
+        if let Some(k) = check.issues.iter().position(|i| ![i.t_start, i.t_end, i.s_start, i.s_end, i.depth, i.t_deepest].iter().all(|v| v.is_finite()) || i.t_end < i.t_start) {
+            return Err(bad(format!("issue {k} has a non-finite or reversed range")));
+        }
+        Ok(check)
     }
 }

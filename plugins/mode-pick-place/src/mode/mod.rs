@@ -19,7 +19,7 @@ use std::sync::Arc;
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion};
 use rpar_sdk::mode::{
-    ModeContext, ModeResponse, ParamValue, Parameter, PathIssue, PathRequest, SampledPath, SectionError,
+    ModeContext, ModeResponse, Motion, MotionCheck, ParamValue, Parameter, PathIssue, PathRequest, SampledPath, SectionError,
     StepInfo,
 };
 use rpar_sdk::{
@@ -491,6 +491,10 @@ impl InteractionMode for PickPlaceMode {
 
     fn sample_path(&self, path: &dyn GeometricPath, s: &[f64], ctx: &ModeContext<'_>) -> Result<SampledPath, ModeError> {
         self.sample(path, s, Self::robot(ctx)?)
+    }
+
+    fn check_motion(&self, motion: &Motion, ctx: &ModeContext<'_>) -> Result<MotionCheck, ModeError> {
+        self.check_executed(motion, Self::robot(ctx)?)
     }
 
     fn load_task_section(&mut self, ron_text: &str, ctx: &ModeContext<'_>) -> Result<ModeResponse, SectionError> {

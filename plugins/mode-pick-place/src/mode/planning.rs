@@ -1,10 +1,11 @@
 //! Sampling a fitted path for planning (see `InteractionMode::sample_path`):
 //! the tool-down poses, IK on one branch, the bounding cylinder in the CFV,
-//! self-collision and obstacles (the mode toolkit).
+//! self-collision and obstacles (the mode toolkit); an executed motion
+//! checked the same way at the end-effector poses it reaches.
 
-use rpar_sdk::mode::{IssueReason, SampledPath};
+use rpar_sdk::mode::{IssueReason, Motion, MotionCheck, SampledPath};
 use rpar_sdk::{Frame, GeometricPath, JointTable, ModeError, Pose, RobotModel};
-use rpar_mode_kit::{BranchIk, IssueRuns};
+use rpar_mode_kit::{BranchIk, IssueRuns, MotionWalk, Violation};
 
 use super::*;
 
@@ -61,5 +62,38 @@ impl PickPlaceMode {
             }
         }
         Ok(SampledPath { s: s.to_vec(), poses, q: all_ok.then_some(q), issues: issues.into_issues() })
+    }
+
+    /// Checks an executed motion (see [`InteractionMode::check_motion`]):
+    /// the bounding cylinder at the end-effector pose the robot reaches
+    /// against the CFV (depth: how far its farthest point lies outside
+    /// every sphere), links against obstacles and each other (parry
+    /// depths). Walked in steps of at most r0/2 of any cylinder point.
+    pub(super) fn check_executed(&self, motion: &Motion, robot: &dyn RobotModel) -> Result<MotionCheck, ModeError> {
+        let cfv = self.cfv.as_deref().ok_or_else(|| rejected("no CFV yet"))?;
+        let col = self.collider.as_deref();
+        let mut pts = Vec::with_capacity(self.cylinder.point_count());
+        self.cylinder.points_into(&nalgebra::Isometry3::identity(), &mut pts);
+        let tool_reach = pts.iter().map(|p| p.coords.norm()).fold(0.0, f64::max);
+        let walk = MotionWalk { max_step: 0.5 * cfv.radius(), tool_reach };
+        let tool_link = robot.dof();
+        let mut contacts = Vec::new();
+        rpar_mode_kit::check_motion(robot, motion, walk, |poses, state| {
+            self.cylinder.points_into(&poses.end_effector, &mut pts);
+            let margin = pts.iter().filter_map(|p| cfv.ball_margin(p, 0.0)).fold(f64::INFINITY, f64::min);
+            if margin.is_finite() {
+                state.volume_margin = Some(margin);
+                if margin < 0.0 || cfv.first_outside(&pts).is_some() {
+                    state.violations.push(Violation { reason: IssueReason::OutsideVolume, link: tool_link, depth: (-margin).max(0.0) });
+                }
+            } else {
+                state.violations.push(Violation { reason: IssueReason::OutsideVolume, link: tool_link, depth: 0.0 });
+            }
+            if let Some(col) = col {
+                state.obstacle_clearance = col.contacts(&poses.links, &mut contacts);
+                state.violations.extend(contacts.iter().map(|c| Violation { reason: c.hit.reason(), link: c.link, depth: c.depth }));
+            }
+            Ok(())
+        })
     }
 }
