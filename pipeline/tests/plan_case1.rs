@@ -62,6 +62,16 @@ fn case1_six_points_plans_checks_optimises_and_simulates() {
     assert_eq!(json["checks"]["passed"], true);
     assert_eq!(json["simulation"]["completed"], true);
     assert!(json["tuning"]["attempts"].as_array().is_some_and(|a| a.len() == tuning.attempts.len()));
+    // Issue 18: the validated run's executed motion is checked like the
+    // path and keeps the gripper's cylinder inside the CFV (with its margin).
+    let e = report.execution.as_ref().expect("the executed motion is checked");
+    eprintln!("execution: {}", e.summary);
+    assert!(e.collision_free && e.issues.is_empty(), "{}", e.summary);
+    assert!(e.states >= sim.steps, "{} states for {} steps", e.states, sim.steps);
+    let (exec, planned) = (e.volume_margin_mm.expect("margin"), e.planned_volume_margin_mm.expect("planned margin"));
+    assert!(exec > 0.0 && exec < 45.0 && planned > 0.0, "margins {exec} / {planned} mm");
+    assert!(e.obstacle_clearance_mm.is_some_and(|c| c > 0.0));
+    assert_eq!(json["execution"]["collision_free"], true);
     eprintln!("case1: T = {t:.3} s, lb = {lb:.3}, max m_u = {:.3}, sim {:?}", sim.max_mu, sim.halt);
 }
 

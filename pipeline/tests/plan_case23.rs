@@ -51,6 +51,10 @@ fn case(file: &str) {
     assert!(sim.steps > 0);
     assert!(sim.completed && sim.max_mu <= 1.0, "{file}: {}", tuning.result);
     assert_eq!(report.program_kappa_tau, tuning.kappa_tau, "the program is the validated trajectory");
+    // Issue 18: the swept tool of the executed motion stays in the CFV.
+    let e = report.execution.as_ref().expect("the executed motion is checked");
+    eprintln!("{file}: execution: {}", e.summary);
+    assert!(e.collision_free && e.states >= sim.steps && e.volume_margin_mm.is_some_and(|m| m > 0.0), "{file}: {}", e.summary);
     let acl = std::fs::read_to_string(dir.join("program.acl")).expect("ACL program written");
     assert!(acl.contains("MOVES"), "{acl:.200}");
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).expect("report")).expect("json");

@@ -55,3 +55,71 @@ fn pd_halts_at_kappa_0_01_and_the_loop_finds_a_kappa_that_completes() {
     // At most k = 5 tries per κ.
     assert!(report.attempts.iter().all(|a| a.try_index <= 5));
 }
+
+/// An execution check that reports a violation whenever the run's largest
+/// end-effector deviation exceeds `limit_mm` (a stand-in for a CFV whose
+/// margin is `limit_mm`), at the time of that deviation.
+fn deviation_check(limit_mm: f64) -> impl Fn(&rpar_sdk::Trajectory, &rpar_pipeline::simulate::SimReport) -> Result<rpar_sdk::mode::MotionCheck, String> {
+    move |_traj, report| {
+        let (k, dev) = report.ee_deviation.iter().enumerate().fold((0, 0.0), |b, (i, &d)| if d > b.1 { (i, d) } else { b });
+        let t = k as f64 * report.period;
+        let issues = if dev * 1e3 > limit_mm {
+            vec![rpar_sdk::mode::MotionIssue {
+                t_start: t,
+                t_end: t,
+                s_start: 0.5,
+                s_end: 0.5,
+                reason: rpar_sdk::mode::IssueReason::OutsideVolume,
+                link: 5,
+                depth: dev - limit_mm * 1e-3,
+                t_deepest: t,
+            }]
+        } else {
+            Vec::new()
+        };
+        Ok(rpar_sdk::mode::MotionCheck { issues, states: report.steps(), volume_margin: Some(limit_mm * 1e-3 - dev), obstacle_clearance: None })
+    }
+}
+
+#[test]
+fn an_execution_violation_stiffens_the_lagging_joint_and_counts_as_a_failed_try() {
+    let robot = scorbot();
+    let path = torque_bound_path(100);
+    let limits = limits_with_velocity(&robot, 5.0);
+    let config = TuningConfig { sim: sim(), ..TuningConfig::default() };
+    let plain = tune(&robot, &LogBarrierOptimizer, &path, &limits, &config, None).unwrap();
+    let free = plain.tuned.as_ref().expect("completes without the check");
+    let ee = free.report.max_ee_deviation_mm();
+    // A margin just below what that run deviates: it now violates, and the
+    // loop must find a stiffer or slower setting (or say there is none).
+    let check = deviation_check(0.9 * ee);
+    let report = tune(&robot, &LogBarrierOptimizer, &path, &limits, &config, Some(&check)).unwrap();
+    let collided: Vec<_> = report.attempts.iter().enumerate().filter(|(_, a)| matches!(a.outcome, Outcome::Collides { .. })).collect();
+    assert!(!collided.is_empty(), "the run that completed before now collides");
+    for (i, a) in &collided {
+        let Outcome::Collides { issue, count, max_mu, .. } = &a.outcome else { unreachable!() };
+        assert!(*max_mu <= 1.0 && *count == 1 && issue.depth > 0.0);
+        if let Some(next) = report.attempts.get(i + 1).filter(|n| n.kappa_tau == a.kappa_tau) {
+            // Exactly one joint stiffened: Kp × 1.5, Kd × √1.5.
+            let changed: Vec<usize> = (0..a.gains.kp.len()).filter(|&j| next.gains.kp[j] != a.gains.kp[j]).collect();
+            assert_eq!(changed.len(), 1, "{:?} → {:?}", a.gains.kp, next.gains.kp);
+            let j = changed[0];
+            assert!((next.gains.kp[j] / a.gains.kp[j] - 1.5).abs() < 1e-12);
+            assert!((next.gains.kd[j] / a.gains.kd[j] - 1.5f64.sqrt()).abs() < 1e-12);
+        }
+    }
+    match &report.tuned {
+        Some(t) => {
+            let e = t.execution.as_ref().expect("the accepted run was checked");
+            assert!(e.issues.is_empty() && t.report.max_ee_deviation_mm() <= 0.9 * ee + 1e-9);
+            assert!(report.last_violation.is_some());
+        }
+        None => assert!(report.last_violation.as_ref().is_some_and(|v| !v.issues.is_empty())),
+    }
+    // A check that no run can pass: the loop says so, with the last violation.
+    let never = deviation_check(-1.0);
+    let report = tune(&robot, &LogBarrierOptimizer, &path, &limits, &config, Some(&never)).unwrap();
+    assert!(report.tuned.is_none(), "nothing executes collision-free");
+    assert!(report.attempts.iter().any(|a| matches!(a.outcome, Outcome::Collides { .. })));
+    assert!(report.last_violation.is_some());
+}
