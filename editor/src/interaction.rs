@@ -257,6 +257,7 @@ fn poll_tracker(
     mut probe: ResMut<ProbeState>,
     mut feed: ResMut<TrackerFeed>,
     mut started: Local<bool>,
+    mut gate: Local<crate::spike_gate::SpikeGate>,
 ) {
     let Some(tracker) = &providers.tracker else {
         return;
@@ -282,6 +283,14 @@ fn poll_tracker(
         return;
     };
     match polled.pose {
+        // A fresh pose the probe cannot have reached: hold the last one, stale.
+        Ok(Some(pose)) if pose.tip.is_finite() && !pose.stale && !gate.admit(&pose) => {
+            if probe.pose.as_ref().is_some_and(|p| !p.stale)
+                && let Some(p) = &mut probe.pose
+            {
+                p.stale = true;
+            }
+        }
         Ok(Some(pose)) if pose.tip.is_finite() => {
             // Only a new pose is a change (the mode sees motion, not polls).
             let same = probe.pose.as_ref().is_some_and(|p| p.tip == pose.tip && p.stale == pose.stale);

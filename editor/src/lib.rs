@@ -32,6 +32,7 @@ pub mod replan;
 pub mod resolve;
 pub mod robot_view;
 pub mod session;
+pub mod spike_gate;
 pub mod study;
 pub mod study_panel;
 #[cfg(test)]

@@ -276,7 +276,35 @@ fn draw_plan(
             TraceRendering::Gradual if playback.active => sim_step(sim, playback.time) + 1,
             _ => usize::MAX,
         };
-        gizmos.linestrip(ee_trace(&traces.simulated, upto, 400), css::FUCHSIA);
+        draw_simulated_trace(&mut gizmos, &traces.simulated, upto, sim.period, outcome.execution());
+    }
+}
+
+/// The simulated EE trace, red over every time range where the executed
+/// motion violates a check (issue 18), with a red ball at each deepest point.
+fn draw_simulated_trace(gizmos: &mut Gizmos, points: &[Option<Vec3>], upto: usize, period: f64, execution: Option<&rpar_sdk::mode::MotionCheck>) {
+    let n = points.len().min(upto);
+    let stride = (n / 400).max(1);
+    let issues = execution.map(|c| c.issues.as_slice()).unwrap_or_default();
+    let bad = |k: usize| {
+        let t = k as f64 * period;
+        issues.iter().any(|i| t >= i.t_start - period && t <= i.t_end + period)
+    };
+    let mut k = 0;
+    while k + 1 < n {
+        let next = (k + stride).min(n - 1);
+        if let (Some(a), Some(b)) = (points[k], points[next]) {
+            gizmos.line(a, b, if bad(k) || bad(next) { css::RED } else { css::FUCHSIA });
+        }
+        k = next;
+    }
+    for i in issues {
+        let k = ((i.t_deepest / period).round().max(0.0) as usize).min(points.len().saturating_sub(1));
+        if k < n
+            && let Some(p) = points.get(k).copied().flatten()
+        {
+            gizmos.sphere(Isometry3d::from_translation(p), 0.012, css::RED);
+        }
     }
 }
 

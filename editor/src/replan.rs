@@ -53,6 +53,11 @@ impl PlanOutcome {
     pub fn simulation(&self) -> Option<&SimReport> {
         self.replan.as_ref()?.plan.as_ref()?.2.as_ref()
     }
+
+    /// The mode's check of the simulated motion, if simulated.
+    pub fn execution(&self) -> Option<&rpar_sdk::mode::MotionCheck> {
+        self.replan.as_ref()?.execution.as_ref()
+    }
 }
 
 /// The work of one re-plan, built on the main thread from a snapshot of the

@@ -354,3 +354,57 @@ fn a_session_on_third_party_providers() {
     assert!(traj.qd.iter_rows().flatten().all(|v| v.abs() <= 1.5 + 1e-9), "within the toy arm's 1.5 rad/s");
     let _ = std::fs::remove_dir_all(&h.dir);
 }
+
+/// Issue 18: a probe replay with drop-outs, flicker and a one-frame
+/// wrong-pose spike drives a session whose robot follows the probe: the
+/// robot holds while the pose is stale, never jumps, the probe is shown
+/// stale, and an action on a stale pose is refused.
+#[test]
+fn tracker_drop_outs_flicker_and_a_spike_never_move_the_robot() {
+    let mut h = Harness::new(&task_without_points(), "drop-outs");
+    // 30 Hz frames, so the probe's stamps are deterministic.
+    h.app.insert_resource(bevy::time::TimeUpdateStrategy::ManualDuration(Duration::from_millis(33)));
+    h.app.world_mut().resource_mut::<Playback>().active = false;
+    let stale = |h: &Harness| h.app.world().resource::<crate::interaction::ProbeState>().pose.as_ref().map(|p| p.stale);
+    let config = |h: &Harness| h.app.world().resource::<RobotConfiguration>().0.clone();
+    let step = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let base = mm(230.0, -120.0, 400.0);
+    // (probe position or drop-out, what the probe must be shown as)
+    let mut script: Vec<(Option<Point3<f64>>, bool)> = Vec::new();
+    for k in 0..10 {
+        script.push((Some(base + nalgebra::Vector3::new(0.0, 0.002 * f64::from(k), 0.0)), false));
+    }
+    let here = base + nalgebra::Vector3::new(0.0, 0.018, 0.0);
+    script.extend((0..5).map(|_| (None, true))); // drop-out
+    for k in 0..6 {
+        script.push(if k % 2 == 0 { (Some(here), false) } else { (None, true) }); // flicker
+    }
+    script.push((Some(here + nalgebra::Vector3::new(0.0, 0.35, 0.0)), true)); // a wrong pose, 0.35 m off
+    script.push((Some(here), false));
+    script.extend((0..3).map(|_| (Some(here), false)));
+    h.move_to(base);
+    h.move_to(base);
+    let mut previous = config(&h);
+    assert!(!previous.is_empty(), "the robot follows the probe");
+    for (frame, (pose, shown_stale)) in script.iter().enumerate() {
+        h.probe.set(*pose);
+        h.app.update();
+        assert_eq!(stale(&h), Some(*shown_stale), "frame {frame}: probe shown stale = {shown_stale}");
+        let now = config(&h);
+        let jump = step(&now, &previous);
+        assert!(jump < 0.05, "frame {frame}: the robot jumped by {jump} rad");
+        if *shown_stale {
+            assert_eq!(now, previous, "frame {frame}: the robot holds while the pose is stale");
+        }
+        previous = now;
+    }
+    // An action in the frame of a spike is refused, not applied to it.
+    let points = h.item_len("control-points");
+    h.app.world_mut().resource_mut::<ModeFeedback>().last_error = None;
+    h.probe.set(Some(here + nalgebra::Vector3::new(0.0, 0.35, 0.0)));
+    h.app.world_mut().resource_mut::<crate::interaction::PendingActions>().0.push(rpar_sdk::ProbeAction::Primary);
+    h.app.update();
+    assert_eq!(stale(&h), Some(true));
+    assert_eq!(h.item_len("control-points"), points, "no control point at a held-back pose");
+    assert!(h.last_error().is_some_and(|e| e.contains("not tracked")), "{:?}", h.last_error());
+}

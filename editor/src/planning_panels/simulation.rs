@@ -80,7 +80,42 @@ pub fn loop_hint(report: &rpar_pipeline::TuningReport) -> TuningHint {
             ),
             Some(HintAction::SetKappaAndGains(t.kappa_tau, t.gains.clone())),
         ),
+        None if report.last_violation.is_some() => TuningHint::warn(
+            format!("§4.5.3 loop: no setting of its {} attempts executes collision-free; widen the CFV or move the control points away from its edge", report.attempts.len()),
+            None,
+        ),
         None => TuningHint::warn(format!("§4.5.3 loop: none of its {} attempts completes; lower the speed (κ) or raise the gains by hand", report.attempts.len()), None),
+    }
+}
+
+/// One line on the executed motion's check (issue 18): collision-free with
+/// its margins, or the deepest violation in red. Whether it violates.
+fn execution_notice(ui: &mut egui::Ui, check: Option<&rpar_sdk::mode::MotionCheck>, halted: bool) -> bool {
+    let Some(check) = check.filter(|c| c.states > 0) else {
+        return false;
+    };
+    match check.issues.iter().max_by(|a, b| a.depth.total_cmp(&b.depth)) {
+        Some(worst) => {
+            egui::Frame::new().fill(egui::Color32::from_rgb(110, 25, 25)).inner_margin(6.0).show(ui, |ui| {
+                ui.colored_label(
+                    egui::Color32::WHITE,
+                    format!("■ executed motion: {} (red on the simulated trace)", rpar_pipeline::plan::report::motion_issue_text(worst)),
+                );
+            });
+            true
+        }
+        None => {
+            let upto = if halted { " up to the halt" } else { "" };
+            let mut text = format!("executed motion{upto} collision-free ({} configurations checked", check.states);
+            if let Some(m) = check.volume_margin {
+                text += &format!(", ≥ {:.1} mm inside the CFV", m * 1e3);
+            }
+            if let Some(c) = check.obstacle_clearance {
+                text += &format!(", ≥ {:.0} mm from obstacles", c * 1e3);
+            }
+            ui.label(text + ")");
+            false
+        }
     }
 }
 
@@ -376,10 +411,11 @@ fn simulation_contents(ui: &mut egui::Ui, es: &EditorSession, state: &PlanState,
                 report.max_ee_deviation_mm()
             ));
         }
+        let violates = execution_notice(ui, outcome.execution(), report.halt.is_some());
         mu_plot(ui, report, playback.time);
         ui.strong("Tuning hints (§4.5.2)");
         let mut hints = tuning_hints(report, &gains, session.task.plan.kappa_tau);
-        if report.halt.is_some()
+        if (report.halt.is_some() || violates)
             && let Some(t) = outcome.tuning.as_deref()
         {
             hints.insert(0, loop_hint(t));
