@@ -8,64 +8,12 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use rpar_workspace_tests::mutation::mutate;
 use rpar_study::{Event, LoadedProfile, Operation, Outcome, Questionnaire, StudyProfile, StudyTask, Trial, TrialLog, read_log, report};
 
 const INPUTS: usize = 1500;
-
-const EXTREMES: [&str; 10] = ["NaN", "inf", "-inf", "1e308", "-1e308", "99999999999999999999", "-0", "1e-320", "\"text\"", "[]"];
-
-/// One mutation of `text`.
-fn mutate(text: &str, rng: &mut ChaCha8Rng) -> String {
-    let lines: Vec<&str> = text.lines().collect();
-    match rng.random_range(0..6) {
-        0 => {
-            let cut = rng.random_range(0..text.len());
-            let mut cut = cut;
-            while !text.is_char_boundary(cut) {
-                cut -= 1;
-            }
-            text[..cut].to_owned()
-        }
-        1 => {
-            let mut b = text.as_bytes().to_vec();
-            let i = rng.random_range(0..b.len());
-            b[i] ^= 1 << rng.random_range(0..7);
-            String::from_utf8_lossy(&b).into_owned()
-        }
-        2 => {
-            // Replace one number (or bare token after ':') by an extreme value.
-            let starts: Vec<usize> = text.char_indices().filter(|(i, c)| (c.is_ascii_digit() || *c == '-') && !text[..*i].ends_with(|p: char| p.is_ascii_alphanumeric() || p == '.' || p == '_' || p == '-')).map(|(i, _)| i).collect();
-            if starts.is_empty() {
-                return text.to_owned();
-            }
-            let s = starts[rng.random_range(0..starts.len())];
-            let e = text[s + 1..].find(|c: char| !(c.is_ascii_alphanumeric() || c == '.' || c == '-' || c == '+')).map_or(text.len(), |k| s + 1 + k);
-            format!("{}{}{}", &text[..s], EXTREMES[rng.random_range(0..EXTREMES.len())], &text[e..])
-        }
-        3 if lines.len() > 1 => {
-            let k = rng.random_range(0..lines.len());
-            lines.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, l)| *l).collect::<Vec<_>>().join("\n")
-        }
-        4 if !lines.is_empty() => {
-            let k = rng.random_range(0..lines.len());
-            let mut v = lines.clone();
-            v.insert(k, lines[k]);
-            v.join("\n") + "\n"
-        }
-        _ => {
-            // A string value becomes a number, or a number a string.
-            match text.find('"') {
-                Some(i) if rng.random_bool(0.5) => {
-                    let j = text[i + 1..].find('"').map_or(text.len(), |k| i + 2 + k);
-                    format!("{}42{}", &text[..i], &text[j.min(text.len())..])
-                }
-                _ => text.replacen(|c: char| c.is_ascii_digit(), "\"7\"", 1),
-            }
-        }
-    }
-}
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("rpar-study-mutations-{}-{name}", std::process::id()));

@@ -110,17 +110,22 @@ impl Planner {
         {
             return Err(bad("control_period_s", format!("simulation.control_period_s = {p} must be > 0")));
         }
+        for (key, k) in [("kappa_tau", t.plan.kappa_tau), ("kappa_v", t.plan.kappa_v)] {
+            if !(k.is_finite() && k > 0.0 && k <= 1e6) {
+                return Err(bad(key, format!("plan.{key} = {k} must be in (0, 1e6]")));
+            }
+        }
         if !(t.plan.period_s.is_finite() && t.plan.period_s > 0.0) {
             return Err(bad("period_s", format!("plan.period_s = {} must be > 0", t.plan.period_s)));
         }
         let tu = &t.simulation.tuning;
-        if tu.tries_per_kappa == 0 {
-            return Err(bad("tries_per_kappa", "simulation.tuning.tries_per_kappa must be ≥ 1".into()));
+        if tu.tries_per_kappa == 0 || tu.tries_per_kappa > 100 {
+            return Err(bad("tries_per_kappa", format!("simulation.tuning.tries_per_kappa = {} must be in 1 ..= 100", tu.tries_per_kappa)));
         }
         if let Some(l) = &tu.kappa_ladder
-            && (l.is_empty() || l.iter().any(|k| !(k.is_finite() && *k > 0.0)))
+            && (l.is_empty() || l.len() > 64 || l.iter().any(|k| !(k.is_finite() && *k > 0.0 && *k <= 1e6)))
         {
-            return Err(bad("kappa_ladder", format!("simulation.tuning.kappa_ladder {l:?} must be non-empty with every κ > 0")));
+            return Err(bad("kappa_ladder", format!("simulation.tuning.kappa_ladder {l:?} must hold 1 … 64 values of κ in (0, 1e6]")));
         }
         Ok(Self {
             robot,

@@ -79,6 +79,9 @@ pub fn validate_inputs(robot: &dyn RobotModel, path: &JointPath, limits: &Limits
     Ok(())
 }
 
+/// The largest κ_τ or κ_v accepted.
+pub const MAX_KAPPA: f64 = 1e6;
+
 /// Checks κ_τ, κ_v, b_start, b_end, the iteration cap and the tolerance.
 pub fn validate_params(p: &rpar_sdk::OptimizerParams) -> Result<(), PlanError> {
     let pos = |name, value: f64| {
@@ -88,8 +91,15 @@ pub fn validate_params(p: &rpar_sdk::OptimizerParams) -> Result<(), PlanError> {
             Err(PlanError::InvalidParameter { name, value, reason: "must be finite and > 0" })
         }
     };
-    pos("kappa_tau", p.kappa_tau)?;
-    pos("kappa_v", p.kappa_v)?;
+    // A barrier weight is a trade-off factor of order 1 (the ladder spans
+    // 0.01 … 2.51); beyond 1e6 the barrier swamps the time term and the
+    // Hessian overflows.
+    for (name, value) in [("kappa_tau", p.kappa_tau), ("kappa_v", p.kappa_v)] {
+        pos(name, value)?;
+        if value > MAX_KAPPA {
+            return Err(PlanError::InvalidParameter { name, value, reason: "must be ≤ 1e6" });
+        }
+    }
     pos("tolerance", p.tolerance)?;
     for (name, value) in [("b_start", p.b_start), ("b_end", p.b_end)] {
         if !(value.is_finite() && value >= 0.0) {

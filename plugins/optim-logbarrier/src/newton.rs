@@ -117,7 +117,9 @@ pub fn minimize(
         }
         let mut reg = 0.0;
         let dmax = ws.diag.iter().fold(0.0f64, |a, d| a.max(d.abs())).max(1e-300);
-        loop {
+        // Bounded: 1e-12 · 100^k passes 1e6 within 10 tries, and a
+        // non-finite diagonal (overflowing weights) ends it at once.
+        for _ in 0..12 {
             let solved = if reg > 0.0 {
                 for k in 0..m {
                     ws.tdiag[k] = ws.diag[k] + reg;
@@ -130,7 +132,7 @@ pub fn minimize(
                 break;
             }
             reg = if reg == 0.0 { 1e-12 * dmax } else { reg * 100.0 };
-            if reg > 1e6 * dmax {
+            if !(reg.is_finite() && reg <= 1e6 * dmax) {
                 // Fall back to steepest descent.
                 ws.dir.copy_from_slice(&ws.rhs);
                 break;

@@ -206,8 +206,10 @@ impl CubeModel {
         let mut markers = Vec::with_capacity(file.markers.len());
         for (i, m) in file.markers.iter().enumerate() {
             let corners = m.corners.map(|c| Point3::new(c[0], c[1], c[2]));
-            if corners.iter().any(|c| !c.coords.iter().all(|v| v.is_finite())) {
-                return Err(err(format!("markers[{i}] (id {}): corners must be finite", m.id)));
+            // Metres on a hand-held cube: bounded before any arithmetic (a
+            // corner at 1e308 would make the side infinite).
+            if corners.iter().any(|c| !c.coords.iter().all(|v| v.is_finite() && v.abs() <= 2.0)) {
+                return Err(err(format!("markers[{i}] (id {}): corners must be finite and within ±2 m of the cube origin", m.id)));
             }
             let (pose, side) = square_pose(&corners).map_err(|r| err(format!("markers[{i}] (id {}): {r}", m.id)))?;
             markers.push(MarkerModel { id: m.id, corners, pose, side });

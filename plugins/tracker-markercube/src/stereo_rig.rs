@@ -255,9 +255,15 @@ struct Reader<'a> {
 }
 
 impl Reader<'_> {
+    /// An OpenCV failure while reading `key` (e.g. the file's top level is
+    /// not a map), located like every other calibration error.
+    fn cv(&self, key: &'static str, call: &'static str) -> impl Fn(opencv::Error) -> MarkerCubeError + '_ {
+        move |e| MarkerCubeError::CalibInvalid { path: self.path.clone(), key, reason: format!("{call}: {}", e.message) }
+    }
+
     fn node(&self, key: &'static str) -> Result<opencv::core::FileNode> {
-        let node = self.fs.get(key).map_err(MarkerCubeError::cv("FileStorage::operator[]"))?;
-        if node.is_none().map_err(MarkerCubeError::cv("FileNode::isNone"))? {
+        let node = self.fs.get(key).map_err(self.cv(key, "FileStorage::operator[]"))?;
+        if node.is_none().map_err(self.cv(key, "FileNode::isNone"))? {
             return Err(MarkerCubeError::CalibMissingKey { path: self.path.clone(), key });
         }
         Ok(node)
@@ -265,10 +271,10 @@ impl Reader<'_> {
 
     fn int(&self, key: &'static str) -> Result<u32> {
         let node = self.node(key)?;
-        if !node.is_int().map_err(MarkerCubeError::cv("FileNode::isInt"))? {
+        if !node.is_int().map_err(self.cv(key, "FileNode::isInt"))? {
             return Err(MarkerCubeError::CalibInvalid { path: self.path.clone(), key, reason: "must be an integer".into() });
         }
-        let v = node.to_i32().map_err(MarkerCubeError::cv("FileNode::int"))?;
+        let v = node.to_i32().map_err(self.cv(key, "FileNode::int"))?;
         u32::try_from(v).ok().filter(|&v| v > 0).ok_or_else(|| MarkerCubeError::CalibInvalid {
             path: self.path.clone(),
             key,
