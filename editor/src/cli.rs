@@ -90,6 +90,10 @@ pub struct EditArgs {
     /// Hide every panel (a clean viewport).
     #[arg(long)]
     pub hide_panels: bool,
+    /// Run the session without a window from a script of probe steps (JSON
+    /// lines), one step per line read on stdin; for crash-safety tests.
+    #[arg(long, hide = true, value_name = "SCRIPT.jsonl", requires = "task")]
+    pub headless_script: Option<PathBuf>,
     /// Option of the tracker, `KEY=VALUE` (repeatable), e.g.
     /// `--tracker-option source=devices:0,1 --tracker-option calib=stereo.yaml`.
     #[arg(long = "tracker-option", value_name = "KEY=VALUE")]

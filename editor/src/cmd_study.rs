@@ -123,6 +123,8 @@ pub fn run(args: &RunArgs, registry: Registry) -> Result<String, String> {
         task: Some(profile.task.clone()),
         autosave_dir: None,
         hide_panels: false,
+        // A trial starts from the profile's task, never from a journal.
+        journal: false,
     };
     let mut app = crate::edit::build_app(Arc::new(registry), selection, options);
     let log = crate::study::log_path(&args.out, &args.participant, &profile.profile.name);

@@ -38,6 +38,9 @@ pub struct EditOptions {
     pub autosave_dir: Option<PathBuf>,
     /// Hide every panel (a clean viewport, e.g. for AR screenshots).
     pub hide_panels: bool,
+    /// Journal the session crash-safely and replay its journal on open
+    /// (`rpar edit`; off for study trials).
+    pub journal: bool,
 }
 
 /// Runs the editor until the window closes. Returns the app's exit status.
@@ -69,6 +72,7 @@ pub fn build_app(registry: Arc<Registry>, selection: Selection, options: EditOpt
         registry,
         task: options.task.clone(),
         autosave_dir: options.autosave_dir.clone().unwrap_or_else(rpar_pipeline::session::autosave_dir),
+        journal: options.journal,
     })
     .add_plugins((ViewportPlugin, ArViewPlugin, RobotViewPlugin, OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin, CuesPlugin));
     if options.hide_panels {

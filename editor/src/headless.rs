@@ -85,7 +85,7 @@ pub fn headless_session_app_on(mut registry: Registry, task: &Path, autosave_dir
         .init_resource::<Assets<StandardMaterial>>()
         .init_resource::<ButtonInput<KeyCode>>()
         .add_plugins(ProvidersPlugin { registry: registry.clone(), selection })
-        .add_plugins(SessionPlugin { registry, task: Some(task.to_owned()), autosave_dir: autosave_dir.to_owned() })
+        .add_plugins(SessionPlugin { registry, task: Some(task.to_owned()), autosave_dir: autosave_dir.to_owned(), journal: true })
         .add_plugins((OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin))
         .init_resource::<RobotConfiguration>()
         .init_resource::<LinkHighlight>();
@@ -103,4 +103,65 @@ pub fn tap_key(app: &mut App, key: KeyCode) {
     keys.release(key);
     keys.clear();
     app.update();
+}
+
+/// One step of a headless script: where the probe tip is (mm in B; `None`:
+/// not seen) and the action taken there, if any.
+#[derive(Debug, Clone, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScriptStep {
+    /// Tip position (mm, B).
+    pub tip_mm: Option<[f64; 3]>,
+    /// The action of this frame.
+    #[serde(default)]
+    pub action: Option<ProbeAction>,
+}
+
+/// `rpar edit TASK --headless-script SCRIPT.jsonl`: the editor's session
+/// without a window, driven by a script (one [`ScriptStep`] per line), one
+/// step per line read from stdin (so a caller paces it), printing
+/// `accepted N` after every step that journalled events (N: the journal's
+/// events so far, each synced to disk before it is printed). For testing
+/// crash safety from outside the process.
+pub fn run_script(task: &Path, script: &Path, autosave_dir: &Path) -> Result<(), String> {
+    use std::io::{BufRead, Write};
+    let text = std::fs::read_to_string(script).map_err(|e| format!("{}: {e}", script.display()))?;
+    let steps: Vec<ScriptStep> = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| serde_json::from_str(l).map_err(|e| format!("{}:{}: {e}", script.display(), i + 1)))
+        .collect::<Result<_, _>>()?;
+    let (mut app, probe) = headless_session_app(task, autosave_dir).map_err(|e| e.to_string())?;
+    let journalled = |app: &App| app.world().resource::<crate::session::EditorSession>().journal.as_ref().map_or(0, |j| j.events());
+    if let Some(f) = &app.world().resource::<crate::session::EditorSession>().load_failure {
+        return Err(format!("{}: {}", f.path.display(), f.message));
+    }
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "ready {}", journalled(&app)).map_err(|e| e.to_string())?;
+    out.flush().map_err(|e| e.to_string())?;
+    let mut input = std::io::stdin().lock();
+    let mut line = String::new();
+    for step in steps {
+        line.clear();
+        if input.read_line(&mut line).map_err(|e| e.to_string())? == 0 {
+            break;
+        }
+        let before = journalled(&app);
+        probe.set(step.tip_mm.map(|[x, y, z]| Point3::new(x, y, z) * 1e-3));
+        app.update();
+        if let Some(a) = step.action {
+            app.world_mut().resource_mut::<crate::interaction::PendingActions>().0.push(a);
+            app.update();
+        }
+        if let Some(e) = app.world_mut().resource_mut::<crate::interaction::ModeFeedback>().last_error.take() {
+            eprintln!("refused: {e}");
+        }
+        let after = journalled(&app);
+        if after != before {
+            writeln!(out, "accepted {after}").map_err(|e| e.to_string())?;
+            out.flush().map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(())
 }

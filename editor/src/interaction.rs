@@ -30,9 +30,14 @@ impl Plugin for InteractionPlugin {
             .init_resource::<EditGateSlot>()
             .init_state::<WorkflowStep>()
             .add_systems(Startup, publish_initial_overlay)
-            .add_systems(Update, (manual_probe_input, poll_tracker, keyboard_actions, drive_mode).chain());
+            .add_systems(Update, (manual_probe_input, poll_tracker, keyboard_actions, drive_mode).chain().in_set(ProbeInput));
     }
 }
+
+/// The systems that read the probe and drive the mode: what reacts to the
+/// probe in the same frame runs after them.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct ProbeInput;
 
 /// The active mode's workflow step (an index into its `steps()`), as a Bevy state.
 #[derive(States, Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]

@@ -64,6 +64,11 @@ fn main() -> ExitCode {
             eprintln!("rpar: this is a study build of {file}; run `rpar study run --participant ID`");
             ExitCode::from(2)
         }
+        Command::Edit(args) if args.headless_script.is_some() => {
+            let (Some(task), Some(script)) = (&args.task, &args.headless_script) else { return ExitCode::from(2) };
+            let autosave = rpar_pipeline::session::autosave_dir();
+            report("rpar edit", rpar_editor::headless::run_script(task, script, &autosave).map(|()| "script done".to_owned()))
+        }
         Command::Edit(args) => {
             let selection = match edit_selection(&args, &assets, &registry) {
                 Ok(s) => s,
@@ -79,6 +84,7 @@ fn main() -> ExitCode {
                 task: edit_task(&args, &assets),
                 autosave_dir: None,
                 hide_panels: args.hide_panels,
+                journal: true,
             };
             match edit::run(Arc::new(registry), selection, options) {
                 bevy::app::AppExit::Success => ExitCode::SUCCESS,

@@ -24,7 +24,8 @@ impl Plugin for PlanViewPlugin {
             .init_resource::<ProbeFollow>()
             .init_resource::<TraceRendering>()
             .add_systems(Update, toggle_trace_rendering)
-            .add_systems(Update, (advance_playback, drive_robot).chain());
+            // The robot follows this frame's probe pose, never last frame's.
+            .add_systems(Update, (advance_playback, drive_robot).chain().after(crate::interaction::ProbeInput));
         if app.is_plugin_added::<bevy::gizmos::GizmoPlugin>() {
             app.add_systems(Update, draw_plan);
         }

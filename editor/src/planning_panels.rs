@@ -304,7 +304,7 @@ pub(crate) mod tests {
         let mut app = App::new();
         app.add_plugins(MinimalPlugins)
             .add_plugins(crate::providers::ProvidersPlugin { registry: registry.clone(), selection: rpar_sdk::Selection::default() })
-            .add_plugins(SessionPlugin { registry, task, autosave_dir: dir })
+            .add_plugins(SessionPlugin { registry, task, autosave_dir: dir, journal: false })
             .init_resource::<ModeFeedback>()
             .init_resource::<PendingActions>()
             .init_resource::<crate::interaction::AcceptedEvents>()

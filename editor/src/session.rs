@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use bevy::prelude::*;
 use rpar_pipeline::plan::{PlanContext, reason_text};
+use rpar_pipeline::journal::Journal;
 use rpar_pipeline::session::{Session, latest_autosave};
 use rpar_sdk::optimizer::KAPPA_TAU_LADDER;
 use rpar_sdk::{InteractionMode, ProviderKind, Registry};
@@ -28,6 +29,9 @@ pub struct SessionPlugin {
     pub task: Option<PathBuf>,
     /// Where autosaves go.
     pub autosave_dir: PathBuf,
+    /// Keep a crash-safe journal of the session and replay it on open
+    /// (off for study trials, which start from their profile's task).
+    pub journal: bool,
 }
 
 /// Why the requested file did not open, and the autosave the user may take instead.
@@ -68,6 +72,14 @@ pub struct EditorSession {
     pub open_request: Option<PathBuf>,
     /// A robot to plan the session with instead (provider id, options).
     pub robot_request: Option<(String, std::collections::BTreeMap<String, String>)>,
+    /// The write-ahead journal beside the session file (every accepted
+    /// event is appended and synced before it counts; see
+    /// [`rpar_pipeline::journal`]). `None` for a session never saved.
+    pub journal: Option<Journal>,
+    /// Events replayed from the journal when the session was opened.
+    pub recovered: Option<rpar_pipeline::journal::Recovered>,
+    /// Whether sessions are journalled (see [`SessionPlugin::journal`]).
+    pub journaling: bool,
     registry: Arc<Registry>,
 }
 
@@ -136,14 +148,42 @@ impl EditorSession {
         self.load_failure = None;
     }
 
+    /// Where the journal of the session file `path` lives: beside it, except
+    /// for the shipped tasks (read-only, shared by every user), whose
+    /// journals go to the autosave folder.
+    pub fn journal_file(&self, path: &Path) -> PathBuf {
+        journal_file_in(&self.autosave_dir, path)
+    }
+
     /// Opens `path` and installs its providers; on failure the present
     /// session stays and [`load_failure`](Self::load_failure) says why.
     pub fn open(&mut self, path: &Path, providers: &mut Providers) -> bool {
-        match Session::open(path, &self.registry) {
-            Ok((session, planner)) => {
+        // A journal that continues the file is replayed (a crash loses no
+        // acknowledged event); one that cannot be used is kept aside.
+        let journal_file = self.journal_file(path);
+        let opened = match self.journaling {
+            false => Session::open(path, &self.registry).map(|(session, planner)| (session, planner, None, None, None)),
+            true => match Session::open_recovering(path, &journal_file, &self.registry) {
+                Ok((session, planner, journal, recovered)) => Ok((session, planner, Some(journal), recovered, None)),
+                Err(journal_error) => Session::open(path, &self.registry).map(|(session, planner)| {
+                    let kept = journal_file.with_extension("journal.unused");
+                    let _ = std::fs::rename(&journal_file, &kept);
+                    let journal = std::fs::read_to_string(path).ok().and_then(|text| Journal::start(&journal_file, &text).ok());
+                    (session, planner, journal, None, Some(format!("the journal was not applied ({journal_error}); kept as {}", kept.display())))
+                }),
+            },
+        };
+        match opened {
+            Ok((session, planner, journal, recovered, warning)) => {
                 self.install(session, planner, providers);
-                self.status = Some(format!("opened {}", path.display()));
-                self.dirty = false;
+                self.status = Some(match (&recovered, warning) {
+                    (Some(r), _) => format!("opened {} and recovered {} unsaved events from its journal (save to keep them)", path.display(), r.events),
+                    (None, Some(w)) => format!("opened {}; {w}", path.display()),
+                    (None, None) => format!("opened {}", path.display()),
+                });
+                self.dirty = recovered.is_some();
+                self.journal = journal;
+                self.recovered = recovered;
                 true
             }
             Err(e) => {
@@ -171,6 +211,9 @@ impl Plugin for SessionPlugin {
             save_request: None,
             open_request: None,
             robot_request: None,
+            journal: None,
+            recovered: None,
+            journaling: self.journal,
             registry: self.registry.clone(),
         };
         if let Some(path) = &self.task {
@@ -183,7 +226,21 @@ impl Plugin for SessionPlugin {
             .init_resource::<AcceptedEvents>()
             .init_resource::<AcceptedParameters>()
             .add_systems(Startup, plan_opened_session)
-            .add_systems(Update, (record_events, save_and_open, autosave).chain());
+            // After every Update system: an event the mode accepted this frame is
+            // journalled in the same frame.
+            .add_systems(PostUpdate, (record_events, save_and_open, autosave).chain());
+    }
+}
+
+/// See [`EditorSession::journal_file`].
+fn journal_file_in(autosave_dir: &Path, path: &Path) -> PathBuf {
+    let shipped = crate::assets::assets_root().canonicalize().ok();
+    let inside = path.canonicalize().ok().zip(shipped).is_some_and(|(p, root)| p.starts_with(root));
+    if inside {
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "session".into());
+        autosave_dir.join(format!("{name}.journal"))
+    } else {
+        rpar_pipeline::journal::journal_path(path)
     }
 }
 
@@ -202,15 +259,30 @@ fn record_events(mut accepted: ResMut<AcceptedEvents>, mut parameters: ResMut<Ac
     }
     let events = std::mem::take(&mut accepted.0);
     let changes = std::mem::take(&mut parameters.0);
-    if let Some(session) = &mut es.session {
-        // drive_mode applies a frame's parameters before its events.
-        for (t, name, value) in changes {
-            session.record_parameter(t, &name, value);
+    let fresh = changes.len() + events.len();
+    let es = &mut *es;
+    let Some(session) = &mut es.session else {
+        return;
+    };
+    // drive_mode applies a frame's parameters before its events.
+    for (t, name, value) in changes {
+        session.record_parameter(t, &name, value);
+    }
+    for e in &events {
+        session.record(e);
+    }
+    es.dirty = true;
+    // Appended and synced before the frame ends: acknowledged events
+    // survive a crash.
+    if let Some(journal) = &mut es.journal {
+        let all = &session.task.events;
+        for e in &all[all.len().saturating_sub(fresh)..] {
+            if let Err(err) = journal.append(e) {
+                warn!("journal: {err}");
+                es.status = Some(format!("journal not written: {err}"));
+                break;
+            }
         }
-        for e in &events {
-            session.record(e);
-        }
-        es.dirty = true;
     }
 }
 
@@ -238,6 +310,10 @@ fn save_and_open(
                         Ok(()) => {
                             es.dirty = false;
                             es.status = Some(format!("saved {}", p.display()));
+                            // The saved text is the journal's new base.
+                            es.recovered = None;
+                            let file = journal_file_in(&es.autosave_dir, &p);
+                            es.journal = if es.journaling { session.to_ron().ok().and_then(|text| Journal::start(&file, &text).map_err(|e| warn!("journal: {e}")).ok()) } else { None };
                         }
                         Err(e) => es.status = Some(format!("not saved: {e}")),
                     },

@@ -23,6 +23,7 @@
 pub mod command;
 pub mod error;
 pub mod export;
+pub mod journal;
 pub mod plan;
 pub mod resample;
 pub mod robot_report;

@@ -43,6 +43,9 @@ pub enum SessionError {
     /// Serialising failed (a value RON cannot write).
     #[error("writing the session: {0}")]
     Serialize(String),
+    /// The session's journal cannot be read (see [`crate::journal`]).
+    #[error("journal: {0}")]
+    Journal(String),
 }
 
 impl Session {

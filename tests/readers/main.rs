@@ -275,3 +275,19 @@ fn mutated_images_give_typed_errors() {
     assert!(tally.err > 0, "some mutants must be refused");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Found by `make fuzz`: a file with "DICM" at byte 128 made OpenCV's
+/// format sniffing run its DICOM decoder, which aborted the process on the
+/// corrupt content. Files of other formats are now refused before OpenCV.
+#[test]
+fn a_file_that_looks_like_dicom_is_refused_not_an_abort() {
+    let dir = scratch("dicom");
+    let file = dir.join("frame.png");
+    let mut bytes = b"{\n  \"t_c_b\":{\n".to_vec();
+    bytes.resize(128, b' ');
+    bytes.extend_from_slice(b"DICM\n}");
+    std::fs::write(&file, &bytes).unwrap();
+    let e = rpar_tracker_markercube::sources::read_grey(&file).expect_err("not an image");
+    assert!(e.to_string().contains("frame.png") && e.to_string().contains("not a readable image"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -32,9 +32,31 @@ pub trait StereoSource: Send {
     fn name(&self) -> String;
 }
 
-/// Reads an image file as 8-bit grey.
+/// The image formats a camera frame is read from, by their first bytes.
+/// Anything else is refused before OpenCV sees it: its format sniffing also
+/// tries decoders (DICOM through GDCM) that abort the process on a corrupt
+/// file instead of returning an error (found by `make fuzz`).
+const IMAGE_MAGIC: [(&str, &[u8]); 7] = [
+    ("PNG", b"\x89PNG\r\n\x1a\n"),
+    ("JPEG", b"\xff\xd8\xff"),
+    ("BMP", b"BM"),
+    ("TIFF", b"II*\0"),
+    ("TIFF", b"MM\0*"),
+    ("PGM", b"P5"),
+    ("PPM", b"P6"),
+];
+
+/// Reads an image file as 8-bit grey (PNG, JPEG, BMP, TIFF, PGM or PPM).
 pub fn read_grey(path: &Path) -> Result<Mat> {
-    std::fs::metadata(path).map_err(|source| MarkerCubeError::Io { path: path.to_owned(), source })?;
+    use std::io::Read;
+    let mut head = [0u8; 8];
+    let mut file = std::fs::File::open(path).map_err(|source| MarkerCubeError::Io { path: path.to_owned(), source })?;
+    let got = file.read(&mut head).map_err(|source| MarkerCubeError::Io { path: path.to_owned(), source })?;
+    if !IMAGE_MAGIC.iter().any(|(_, magic)| head[..got].starts_with(magic)) {
+        let mut names: Vec<&str> = IMAGE_MAGIC.iter().map(|(n, _)| *n).collect();
+        names.dedup();
+        return Err(MarkerCubeError::Image { path: path.to_owned(), reason: format!("not a readable image (not {})", names.join(", ")) });
+    }
     let img = imgcodecs::imread(path.as_os_str(), imgcodecs::IMREAD_GRAYSCALE).map_err(MarkerCubeError::cv("imgcodecs::imread"))?;
     if img.empty() {
         return Err(MarkerCubeError::Image { path: path.to_owned(), reason: "not a readable image".into() });
