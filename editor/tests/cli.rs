@@ -404,7 +404,17 @@ mod pipeline {
         assert_eq!(report["checks"]["passed"], true);
         let duration = report["duration_s"].as_f64().expect("duration");
         assert!(duration > 0.1 && duration < 10.0, "{duration}");
-        assert_eq!(report["simulation"]["completed"], true, "{}", report["simulation"]);
+        // Its one completing setting carries the gripper out of the CFV (the
+        // planned path keeps < 1 mm of margin): the report says so, by link,
+        // time and depth, and the loop says no setting executes collision-free.
+        let execution = &report["execution"];
+        assert_eq!(execution["collision_free"], false, "{execution}");
+        let issue = &execution["issues"][0];
+        assert_eq!(issue["reason"], "OutsideVolume");
+        assert_eq!(issue["link"], 6);
+        assert!(issue["depth_mm"].as_f64().is_some_and(|d| d > 1.0), "{issue}");
+        assert!(execution["planned_volume_margin_mm"].as_f64().is_some_and(|m| m > 0.0));
+        assert!(report["tuning"]["result"].as_str().is_some_and(|r| r.contains("no setting of the ladder executes collision-free")), "{}", report["tuning"]["result"]);
         // The limits TOPP used are the URDF's: no joint faster than 3.15 rad/s.
         assert!(report["max_joint_speed"].as_f64().expect("speed") <= 3.15 * (1.0 + 1e-6));
         let script = std::fs::read_to_string(out.join("program.script")).expect("URScript");

@@ -242,13 +242,16 @@ fn mutate(text: &[u8], g: &mut rand_chacha::ChaCha8Rng) -> Vec<u8> {
     b
 }
 
+/// Mutated inputs per parser (issue 18: at least 1000 per reader).
+const MUTANTS: usize = 1000;
+
 #[test]
 fn randomized_mutations_never_panic_either_parser() {
     let ron_text = std::fs::read(preset_dir().join("robot.ron")).expect("read");
     let urdf_text = std::fs::read(preset_dir().join("robot.urdf")).expect("read");
     let mut g = rng(2024);
     let mut ok = (0, 0);
-    for _ in 0..300 {
+    for _ in 0..MUTANTS {
         let m = mutate(&ron_text, &mut g);
         if let Ok(r) = SerialRobot::from_ron_str(&String::from_utf8_lossy(&m), "fuzz.ron") {
             ok.0 += 1;
@@ -266,7 +269,7 @@ fn randomized_mutations_never_panic_either_parser() {
         }
     }
     // Some mutations are harmless (e.g. inside a number), most are rejected.
-    assert!(ok.0 < 300 && ok.1 < 300, "{ok:?}");
+    assert!(ok.0 < MUTANTS && ok.1 < MUTANTS, "{ok:?}");
 }
 
 #[test]
