@@ -249,12 +249,20 @@ fn draw_plan(
     let Some(replan) = &outcome.replan else {
         return;
     };
-    // The path, red on every stretch with a check issue.
+    // The path, red on every stretch with a check issue, orange where no
+    // timing meets the robot's bounds.
     let issues = &replan.samples.issues;
     let bad = |s: f64| issues.iter().any(|i| i.covers(s));
+    let infeasible = |s: f64| replan.infeasible.as_ref().is_some_and(|i| s >= i.s_start - 1e-12 && s <= i.s_end + 1e-12);
     for (k, w) in replan.samples.poses.windows(2).enumerate() {
         let s = replan.samples.s.get(k).copied().unwrap_or(0.0);
-        let c = if bad(s) { css::RED } else { css::LIME };
+        let c = if bad(s) {
+            css::RED
+        } else if infeasible(s) {
+            css::ORANGE
+        } else {
+            css::LIME
+        };
         gizmos.line(frames::vector(&w[0].translation()), frames::vector(&w[1].translation()), c);
     }
     let Some(robot) = providers.robot() else {

@@ -410,6 +410,7 @@ pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: b
             };
             format!("T = {:.4} s{bound}{sim}", traj.duration)
         }
+        None if replan.infeasible.is_some() => replan.infeasible.as_ref().map(|i| i.to_string()).unwrap_or_default(),
         None => match replan.samples.issues.first() {
             Some(i) => format!("path check failed ({} issues): {}", replan.samples.issues.len(), reason_text(&i.reason)),
             None => "no joint path (IK failed)".to_owned(),

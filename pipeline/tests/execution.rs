@@ -56,3 +56,42 @@ fn soft_wrist_gains_carry_the_gripper_out_of_the_cfv_and_the_report_says_where()
     assert!(json["execution"]["issues"][0]["depth_mm"].as_f64().is_some_and(|d| d > 1.0));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 18: when no trajectory exists (the shoulder's static gravity torque
+/// exceeds its bound), the failure names the path-parameter stretch, the
+/// joint, the constraint and by how much, and `report.json` holds it.
+#[test]
+fn an_infeasible_path_names_the_stretch_joint_and_excess() {
+    let dir = std::env::temp_dir().join(format!("rpar-infeasible-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // The Scorbot with a 1 N·m shoulder: gravity alone needs more.
+    let preset = std::fs::read_to_string(repo_assets_root().join("robots/scorbot-er7/robot.ron")).unwrap();
+    let weak = preset.replacen("range_deg_or_mm: (-130.0, 35.0), velocity_max_si: 1.0, effort_max_si: 10.0", "range_deg_or_mm: (-130.0, 35.0), velocity_max_si: 1.0, effort_max_si: 1.0", 1);
+    assert_ne!(weak, preset, "the shoulder's limits line");
+    let robot_file = dir.join("weak-shoulder.ron");
+    std::fs::write(&robot_file, weak).unwrap();
+    let text = std::fs::read_to_string(repo_assets_root().join("tasks/case1-pick-and-place.ron")).unwrap();
+    let task = text.replace(
+        "robot: \"robot/scorbot-er7\",",
+        &format!("robot: \"robot/serial-chain\",\n    robot_options: {{\"path\": \"{}\"}},", robot_file.display()),
+    );
+    assert_ne!(task, text);
+    let registry = rpar_builtins::builtin_registry(&repo_assets_root());
+    let planner = Planner::from_task_str(&task, "weak.ron", &registry).unwrap();
+    let r = planner.replan().unwrap();
+    assert!(r.samples.issues.is_empty() && r.plan.is_none());
+    let stretch = r.infeasible.as_ref().expect("no trajectory exists");
+    assert_eq!(stretch.joint, 1, "the shoulder");
+    assert_eq!(stretch.constraint, "torque");
+    assert!(stretch.excess > 0.5, "gravity needs well over 1 N·m: {}", stretch.excess);
+    assert!(stretch.s_start >= 0.0 && stretch.s_start <= stretch.s_end && stretch.s_end <= 1.0, "{stretch:?}");
+    let text = stretch.to_string();
+    assert!(text.contains("joint 2 torque") && text.contains("s = "), "{text}");
+    let err = run_planner(&planner, &dir.join("out")).expect_err("infeasible");
+    assert!(matches!(&err, rpar_pipeline::plan::PlanFailure::Infeasible { .. }), "{err}");
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("out/report.json")).unwrap()).unwrap();
+    assert_eq!(json["infeasible"]["joint"], 1);
+    assert!(json["infeasible"]["s_end"].as_f64().is_some_and(|s| s > 0.0));
+    let _ = std::fs::remove_dir_all(&dir);
+}

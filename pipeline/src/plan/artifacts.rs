@@ -92,6 +92,14 @@ pub fn run_planner(planner: &Planner, out_dir: &Path) -> Result<PlanReport, Plan
     files.push("path_xy.svg".into());
     plots::line_plot(&out_dir.join("path_xz.svg"), "path, side view (m)", "x (m)", "z (m)", &[("path".into(), xz)]).map_err(|e| stage("plot")(&e))?;
     files.push("path_xz.svg".into());
+    if let Some(stretch) = &r.infeasible {
+        report.infeasible = Some(stretch.clone());
+        files.push("report.json".into());
+        report.files = files;
+        let json = serde_json::to_vec_pretty(&report).map_err(|e| stage("report")(&e))?;
+        write(out_dir, "report.json", &json, &mut Vec::new())?;
+        return Err(PlanFailure::Infeasible { file: planner.task.name.clone(), stretch: stretch.clone() });
+    }
     let Some((jp, traj, sim)) = &r.plan else {
         report.files = files.clone();
         files.push("report.json".into());

@@ -35,6 +35,43 @@ pub struct Replan {
     pub plan: Option<(JointPath, Trajectory, Option<SimReport>)>,
     /// The mode's check of the simulated motion, when simulated.
     pub execution: Option<MotionCheck>,
+    /// Where no trajectory exists (the optimiser proved the path
+    /// infeasible), located on the path.
+    pub infeasible: Option<InfeasibleStretch>,
+}
+
+/// A stretch of the path on which no timing meets a bound (e.g. the static
+/// gravity torque exceeds τ̄): what, where and by how much.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct InfeasibleStretch {
+    /// First path parameter of the stretch.
+    pub s_start: f64,
+    /// Last path parameter of the stretch.
+    pub s_end: f64,
+    /// The joint, 0-based.
+    pub joint: usize,
+    /// `torque` or `velocity`.
+    pub constraint: String,
+    /// By how much the bound is exceeded whatever the timing (N·m or rad/s).
+    pub excess: f64,
+    /// The optimiser's segments (first, last).
+    pub segments: (usize, usize),
+}
+
+impl std::fmt::Display for InfeasibleStretch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "no trajectory exists for s = {:.3} … {:.3}: joint {} {} bound exceeded by {:.4} whatever the timing (optimiser segments {}–{})",
+            self.s_start,
+            self.s_end,
+            self.joint + 1,
+            self.constraint,
+            self.excess,
+            self.segments.0,
+            self.segments.1
+        )
+    }
 }
 
 /// The providers and settings of a re-plan without the mode (cheap to
@@ -72,13 +109,31 @@ impl PlanContext {
         let n = self.task.plan.segments;
         let s = path.arc_length_samples(2 * n);
         let samples = mode.sample_path(&*path, &s, &ctx).map_err(|e| stage("sample")(&e))?;
+        let mut infeasible = None;
         let plan = match (&samples.q, samples.issues.is_empty()) {
             (Some(q), true) => {
                 let jp = jointpath::from_samples(n, q).map_err(|e| stage("joint-path")(&e))?;
                 let params = OptimizerParams { kappa_tau: self.task.plan.kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
-                let traj = self.optimizer.optimize(&*self.robot, &jp, self.robot.limits(), &params).map_err(|e| stage("optimise")(&e))?;
-                let sim = if simulate { Some(self.simulate(&traj)?) } else { None };
-                Some((jp, traj, sim))
+                match self.optimizer.optimize(&*self.robot, &jp, self.robot.limits(), &params) {
+                    Ok(traj) => {
+                        let sim = if simulate { Some(self.simulate(&traj)?) } else { None };
+                        Some((jp, traj, sim))
+                    }
+                    Err(rpar_sdk::PlanError::Infeasible { first_segment, last_segment, joint, constraint, excess }) => {
+                        // Segment i of the N-segment grid spans samples 2i … 2i + 2.
+                        let at = |k: usize| samples.s.get(k.min(samples.s.len().saturating_sub(1))).copied().unwrap_or(0.0);
+                        infeasible = Some(InfeasibleStretch {
+                            s_start: at(2 * first_segment),
+                            s_end: at(2 * last_segment + 2),
+                            joint,
+                            constraint: constraint.to_string(),
+                            excess,
+                            segments: (first_segment, last_segment),
+                        });
+                        None
+                    }
+                    Err(e) => return Err(stage("optimise")(&e)),
+                }
             }
             _ => None,
         };
@@ -86,7 +141,7 @@ impl PlanContext {
             Some((_, traj, Some(sim))) => Some(check_execution(mode, &ctx, traj, sim).map_err(|e| stage("check-execution")(&e))?),
             _ => None,
         };
-        Ok(Replan { path, samples, stamps, points: req.points, plan, execution })
+        Ok(Replan { path, samples, stamps, points: req.points, plan, execution, infeasible })
     }
 
     /// The simulation settings of the task (gains: the task's, else the

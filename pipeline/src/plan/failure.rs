@@ -7,6 +7,15 @@ use super::*;
 /// Why `rpar plan` failed: what, and where.
 #[derive(Debug, thiserror::Error)]
 pub enum PlanFailure {
+    /// The path passes its checks but no timing meets the robot's bounds
+    /// on a stretch of it (`report.json` is still written).
+    #[error("{file}: {stretch}")]
+    Infeasible {
+        /// The task file.
+        file: String,
+        /// Where and why.
+        stretch: super::context::InfeasibleStretch,
+    },
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {

@@ -21,7 +21,7 @@ pub mod task;
 use std::path::{Path, PathBuf};
 
 pub use artifacts::{run_plan, run_plan_with, run_planner};
-pub use context::{PlanContext, Replan, TaskSettings};
+pub use context::{InfeasibleStretch, PlanContext, Replan, TaskSettings};
 pub use failure::PlanFailure;
 pub use planner::Planner;
 pub use report::{AttemptReport, ChecksReport, ExecutionIssueReport, ExecutionReport, HaltReport, IssueReport, KappaRow, PlanReport, SimSummary, TuningSummary, reason_text};

@@ -275,6 +275,9 @@ pub struct PlanReport {
     /// The check of the reported simulation's executed motion.
     #[serde(default)]
     pub execution: Option<ExecutionReport>,
+    /// Where no trajectory exists, when the optimiser proved it.
+    #[serde(default)]
+    pub infeasible: Option<super::context::InfeasibleStretch>,
     /// The §4.5.3 tuning loop (attempts and result).
     pub tuning: Option<TuningSummary>,
     /// κ_τ of the trajectory written to the program files (the one the
