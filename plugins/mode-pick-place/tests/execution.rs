@@ -2,8 +2,9 @@
 //! purpose-built task (a straight carry through a tube of spheres past a
 //! sphere obstacle), the planned motion passes, a motion that swings off it
 //! leaves the CFV by the depth a brute-force computation gives, a link
-//! meets an obstacle placed on the swung arm, and an obstacle met only
-//! between two far-apart control steps is found by the interpolation.
+//! meets an obstacle placed on the swung arm, an obstacle met only between
+//! two far-apart control steps is found by the interpolation, and an arm
+//! folded onto its base collides with itself.
 
 use nalgebra::Point3;
 use rpar_interp_spline::{InterpScheme, SplineInterpolator};
@@ -168,4 +169,25 @@ fn a_malformed_motion_is_a_typed_error() {
     let mut motion = planned(&m, &robot);
     motion.t[5] = -1.0;
     assert!(m.check_motion(&motion, &ctx(&robot)).is_err(), "time going back");
+}
+
+/// Folding shoulder, elbow and wrist to their lower limits brings the
+/// gripper down onto the base: a self-collision of non-adjacent links.
+#[test]
+fn folding_the_arm_onto_its_base_is_a_self_collision() {
+    let robot = scorbot();
+    let m = mode(&robot, "");
+    let plan = planned(&m, &robot);
+    let mid = plan.q.row(50).to_vec();
+    let lim = robot.limits().joints().to_vec();
+    let target = [mid[0], lim[1].position_min, lim[2].position_min, lim[3].position_min, mid[4]];
+    let rows: Vec<Vec<f64>> = (0..=20).map(|k| mid.iter().zip(&target).map(|(a, b)| a + (b - a) * f64::from(k) / 20.0).collect()).collect();
+    let motion = Motion { t: (0..rows.len()).map(|k| k as f64 * PERIOD).collect(), s: vec![0.5; rows.len()], q: JointTable::from_rows(&rows).expect("rows") };
+    let check = m.check_motion(&motion, &ctx(&robot)).expect("checks");
+    let folded = check.issues.iter().find(|i| matches!(i.reason, IssueReason::SelfCollision { .. })).unwrap_or_else(|| panic!("folding collides: {:?}", check.issues));
+    let IssueReason::SelfCollision { link_a, link_b } = folded.reason else { unreachable!() };
+    assert!(link_b >= link_a + 2, "never adjacent links: {link_a}–{link_b}");
+    assert_eq!(folded.link, link_b);
+    assert!(folded.t_start > 0.0, "the unfolded start is free");
+    assert!(folded.depth > 0.0 && folded.t_deepest >= folded.t_start && folded.t_deepest <= folded.t_end);
 }
