@@ -81,6 +81,18 @@ pub fn own_path(mode: &PathFollowMode) -> Option<ModePath> {
     Some(ModePath { path: Box::new(ArcLengthPath::new(d.path().clone())), stamps: mode.control_points().iter().map(|c| c.a).collect() })
 }
 
+/// The robot's links with the task's obstacles. The swept tool capsule is
+/// the model of the end-effector: the link that carries the tool (the last)
+/// is checked against the other links, and against the obstacles through
+/// the capsule only.
+fn link_collider(mode: &PathFollowMode, robot: &dyn RobotModel) -> Result<Collider, ModeError> {
+    let nd = robot.dof();
+    let obstacles = &mode.settings().obstacles;
+    Ok(Collider::new(nd, &robot.collision_geometry(), obstacles.iter().map(|o| o.to_parry()).collect(), &[])
+        .map_err(|e| ModeError::Rejected(format!("robot collision model: {e}")))?
+        .skip_obstacles_for(nd))
+}
+
 /// [`InteractionMode::sample_path`](rpar_sdk::InteractionMode::sample_path):
 /// `s` is taken as the normalised arc length `a` (exact for [`own_path`]).
 /// Pose = curve point + the interpolated EE rotation at `a`; IK on one
@@ -95,12 +107,7 @@ pub fn sample(mode: &PathFollowMode, path: &dyn GeometricPath, s: &[f64], robot:
     let nd = robot.dof();
     let cfv = (!mode.cfv().is_empty()).then_some(mode.cfv());
     let (nu, sweep, obstacles) = (mode.nu(), &mode.settings().sweep, &mode.settings().obstacles);
-    // The swept tool capsule is the model of the end-effector: the link
-    // that carries the tool (the last) is checked against the other links,
-    // and against the obstacles through the capsule only.
-    let collider = Collider::new(nd, &robot.collision_geometry(), obstacles.iter().map(|o| o.to_parry()).collect(), &[])
-        .map_err(|e| ModeError::Rejected(format!("robot collision model: {e}")))?
-        .skip_obstacles_for(nd);
+    let collider = link_collider(mode, robot)?;
     let mut branch = BranchIk::new(robot, &mode.settings().ik_seed);
     let mut q = JointTable::zeros(s.len(), nd);
     let mut all_ok = true;
@@ -153,9 +160,7 @@ pub fn check_executed(mode: &PathFollowMode, motion: &Motion, robot: &dyn RobotM
     let nd = robot.dof();
     let cfv = (!mode.cfv().is_empty()).then_some(mode.cfv());
     let (nu, sweep, obstacles) = (mode.nu(), &mode.settings().sweep, &mode.settings().obstacles);
-    let collider = Collider::new(nd, &robot.collision_geometry(), obstacles.iter().map(|o| o.to_parry()).collect(), &[])
-        .map_err(|e| ModeError::Rejected(format!("robot collision model: {e}")))?
-        .skip_obstacles_for(nd);
+    let collider = link_collider(mode, robot)?;
     let step = cfv.map_or(sweep.tool_radius, |c| c.radius().min(sweep.tool_radius)) * 0.5;
     let walk = MotionWalk { max_step: step.max(1e-4), tool_reach: nu };
     let mut contacts = Vec::new();
