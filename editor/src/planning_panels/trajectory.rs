@@ -220,7 +220,12 @@ fn outputs_table(ui: &mut egui::Ui, rows: &[OutputRow]) {
 fn results(ui: &mut egui::Ui, panel: &mut TrajectoryPanel, outcome: &PlanOutcome, kappa_tau: f64) {
     ui.weak(&outcome.summary);
     let Some(traj) = outcome.trajectory() else {
-        ui.label("no trajectory: the path did not pass its checks or IK failed");
+        let infeasible = outcome.replan.as_ref().is_some_and(|r| r.infeasible.is_some());
+        ui.label(if infeasible {
+            "no trajectory: no timing meets the robot's bounds on the orange stretch of the path"
+        } else {
+            "no trajectory: the path did not pass its checks or IK failed"
+        });
         return;
     };
     ui.horizontal(|ui| {
