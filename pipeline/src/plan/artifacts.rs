@@ -34,9 +34,7 @@ fn max_ee_speed(robot: &dyn RobotModel, traj: &Trajectory) -> f64 {
 fn planned_motion_check(planner: &Planner, traj: &Trajectory) -> Result<Option<rpar_sdk::mode::MotionCheck>, PlanFailure> {
     let period = planner.sim_config().control_period;
     let reference = crate::resample::resample(traj, period).map_err(|e| stage("check-execution")(&e))?;
-    let t: Vec<f64> = (0..reference.len()).map(|k| k as f64 * period).collect();
-    let s = t.iter().map(|&t| crate::simulate::execution::path_parameter_at(traj, t)).collect();
-    let motion = rpar_sdk::mode::Motion { t, s, q: reference.q().clone() };
+    let motion = crate::simulate::execution::motion_of(traj, period, reference.q().clone());
     let check = planner.mode.check_motion(&motion, &planner.context()).map_err(|e| stage("check-execution")(&e))?;
     Ok((check.states > 0).then_some(check))
 }
@@ -92,21 +90,17 @@ pub fn run_planner(planner: &Planner, out_dir: &Path) -> Result<PlanReport, Plan
     files.push("path_xy.svg".into());
     plots::line_plot(&out_dir.join("path_xz.svg"), "path, side view (m)", "x (m)", "z (m)", &[("path".into(), xz)]).map_err(|e| stage("plot")(&e))?;
     files.push("path_xz.svg".into());
-    if let Some(stretch) = &r.infeasible {
-        report.infeasible = Some(stretch.clone());
-        files.push("report.json".into());
-        report.files = files;
-        let json = serde_json::to_vec_pretty(&report).map_err(|e| stage("report")(&e))?;
-        write(out_dir, "report.json", &json, &mut Vec::new())?;
-        return Err(PlanFailure::Infeasible { file: planner.task.name.clone(), stretch: stretch.clone() });
-    }
     let Some((jp, traj, sim)) = &r.plan else {
-        report.files = files.clone();
+        // Failed checks or no timing at all: report.json still says why.
+        report.infeasible = r.infeasible.clone();
         files.push("report.json".into());
         report.files = files;
         let json = serde_json::to_vec_pretty(&report).map_err(|e| stage("report")(&e))?;
         write(out_dir, "report.json", &json, &mut Vec::new())?;
-        return Err(PlanFailure::Checks { issues, report: Box::new(report) });
+        return Err(match &r.infeasible {
+            Some(stretch) => PlanFailure::Infeasible { file: planner.task.name.clone(), stretch: stretch.clone() },
+            None => PlanFailure::Checks { issues, report: Box::new(report) },
+        });
     };
     report.duration_s = Some(traj.duration);
     report.lower_bound_s = traj.lower_bound;
@@ -147,8 +141,7 @@ pub fn run_planner(planner: &Planner, out_dir: &Path) -> Result<PlanReport, Plan
     let executed = match &tuning {
         Some(t) => t.tuned.as_ref().and_then(|x| x.execution.clone()).or_else(|| t.last_violation.clone()),
         None => r.execution.clone(),
-    }
-    .or_else(|| r.execution.clone());
+    };
     if let Some(check) = &executed {
         let planned = planned_motion_check(planner, &program)?;
         report.execution = Some(execution_report(check, planned.as_ref(), &r.stamps));

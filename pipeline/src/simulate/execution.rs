@@ -5,7 +5,7 @@
 //! self-collision.
 
 use rpar_sdk::mode::{ModeContext, Motion, MotionCheck};
-use rpar_sdk::{InteractionMode, Trajectory};
+use rpar_sdk::{InteractionMode, JointTable, Trajectory};
 
 use super::SimReport;
 
@@ -28,11 +28,17 @@ pub fn path_parameter_at(traj: &Trajectory, t: f64) -> f64 {
     s[i - 1] + w * (s[i] - s[i - 1])
 }
 
+/// The motion of configurations `q` taken every `period` along `traj`
+/// (row k at t = k·period, with the path parameter of `traj` there).
+pub fn motion_of(traj: &Trajectory, period: f64, q: JointTable) -> Motion {
+    let t: Vec<f64> = (0..q.rows()).map(|k| k as f64 * period).collect();
+    let s = t.iter().map(|&t| path_parameter_at(traj, t)).collect();
+    Motion { t, s, q }
+}
+
 /// The executed motion of `report` (the simulation of `traj`).
 pub fn executed_motion(traj: &Trajectory, report: &SimReport) -> Motion {
-    let t: Vec<f64> = (0..report.steps()).map(|k| k as f64 * report.period).collect();
-    let s = t.iter().map(|&t| path_parameter_at(traj, t)).collect();
-    Motion { t, s, q: report.q.clone() }
+    motion_of(traj, report.period, report.q.clone())
 }
 
 /// Checks the simulated execution of `traj` with `mode`'s own checks.

@@ -186,21 +186,14 @@ impl Collider {
         out.clear();
         let world = self.world(link_frames);
         for &(i, j) in &self.pairs {
-            let (a, b) = (self.links[i].owner, self.links[j].owner);
-            let hit = Hit::SelfCollision(a.min(b), a.max(b));
-            if out.contains(&hit) || !world[i].1.intersects(&world[j].1) {
-                continue;
-            }
-            if intersection_test(&world[i].0, &*self.links[i].shape, &world[j].0, &*self.links[j].shape)
-                .map(|r| r.intersecting)
-                .unwrap_or(false)
-            {
+            let hit = self.pair_hit(i, j);
+            if !out.contains(&hit) && self.shapes_meet(&world, i, j) {
                 out.push(hit);
             }
         }
         for (o, aabb) in &self.obstacles {
             for (i, l) in self.links.iter().enumerate() {
-                if l.owner == 0 || self.no_obstacle_check.contains(&l.owner) || !world[i].1.intersects(aabb) {
+                if !self.meets_obstacles(l) || !world[i].1.intersects(aabb) {
                     continue;
                 }
                 if intersection_test(&world[i].0, &*l.shape, &o.offset, &*o.shape).map(|r| r.intersecting).unwrap_or(false) {
@@ -214,6 +207,24 @@ impl Collider {
 }
 
 impl Collider {
+    /// The self-collision of shape pair (i, j), links ordered.
+    fn pair_hit(&self, i: usize, j: usize) -> Hit {
+        let (a, b) = (self.links[i].owner, self.links[j].owner);
+        Hit::SelfCollision(a.min(b), a.max(b))
+    }
+
+    /// Whether shapes i and j, posed in `world`, intersect (boxes first).
+    fn shapes_meet(&self, world: &[(Pose3, Aabb)], i: usize, j: usize) -> bool {
+        world[i].1.intersects(&world[j].1)
+            && intersection_test(&world[i].0, &*self.links[i].shape, &world[j].0, &*self.links[j].shape).map(|r| r.intersecting).unwrap_or(false)
+    }
+
+    /// Whether `link`'s shape is checked against the obstacles (not the
+    /// static base, not a link a mode's tool model stands for).
+    fn meets_obstacles(&self, link: &Placed) -> bool {
+        link.owner != 0 && !self.no_obstacle_check.contains(&link.owner)
+    }
+
     fn world(&self, link_frames: &[Isometry3<f64>]) -> Vec<(Pose3, Aabb)> {
         let frame = |owner: usize| -> Pose3 {
             if owner == 0 { Pose3::identity() } else { convert::pose(&link_frames[(owner - 1).min(link_frames.len().saturating_sub(1))]) }
@@ -242,24 +253,20 @@ impl Collider {
             }
         };
         for &(i, j) in &self.pairs {
-            let (a, b) = (self.links[i].owner, self.links[j].owner);
-            let hit = Hit::SelfCollision(a.min(b), a.max(b));
-            if !world[i].1.intersects(&world[j].1) {
+            if !self.shapes_meet(&world, i, j) {
                 continue;
             }
-            let (li, lj) = (&*self.links[i].shape, &*self.links[j].shape);
-            if intersection_test(&world[i].0, li, &world[j].0, lj).map(|r| r.intersecting).unwrap_or(false) {
-                let d = depth(&world[i].0, li, &world[j].0, lj);
-                match out.iter_mut().find(|c| c.hit == hit) {
-                    Some(c) => c.depth = c.depth.max(d),
-                    None => out.push(Contact { hit, link: a.max(b), depth: d }),
-                }
+            let hit = self.pair_hit(i, j);
+            let d = depth(&world[i].0, &*self.links[i].shape, &world[j].0, &*self.links[j].shape);
+            match out.iter_mut().find(|c| c.hit == hit) {
+                Some(c) => c.depth = c.depth.max(d),
+                None => out.push(Contact { hit, link: self.links[i].owner.max(self.links[j].owner), depth: d }),
             }
         }
         let mut clearance: Option<f64> = None;
         for (o, _) in &self.obstacles {
             for (i, l) in self.links.iter().enumerate() {
-                if l.owner == 0 || self.no_obstacle_check.contains(&l.owner) {
+                if !self.meets_obstacles(l) {
                     continue;
                 }
                 let gap = distance(&world[i].0, &*l.shape, &o.offset, &*o.shape).map(|d| d.distance).unwrap_or(f64::INFINITY);

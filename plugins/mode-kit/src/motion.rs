@@ -58,6 +58,14 @@ fn displacement(a: &LinkPoses, b: &LinkPoses, tool_reach: f64) -> f64 {
     links.max(ee)
 }
 
+/// The smaller of two optional margins; a missing one does not count.
+pub fn min_of(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    }
+}
+
 struct Run {
     issue: MotionIssue,
     last: usize,
@@ -99,6 +107,7 @@ pub fn check_motion(
     let mut q = vec![0.0; robot.dof()];
     let mut previous: Option<LinkPoses> = None;
     let mut index = 0usize;
+    let mut between: LinkPoses;
     for k in 0..n {
         let here = fk(motion.q.row(k))?;
         let pieces = match &previous {
@@ -109,25 +118,22 @@ pub fn check_motion(
             // i = pieces is step k itself; the others lie between k−1 and k.
             let w = i as f64 / pieces as f64;
             let (poses, t, s) = if i == pieces || k == 0 {
-                (here.clone(), motion.t[k], motion.s[k])
+                (&here, motion.t[k], motion.s[k])
             } else {
                 let (a, b) = (motion.q.row(k - 1), motion.q.row(k));
                 for j in 0..q.len() {
                     q[j] = a[j] + w * (b[j] - a[j]);
                 }
                 let lerp = |x: &[f64]| x[k - 1] + w * (x[k] - x[k - 1]);
-                (fk(&q)?, lerp(&motion.t), lerp(&motion.s))
+                between = fk(&q)?;
+                (&between, lerp(&motion.t), lerp(&motion.s))
             };
             state.violations.clear();
             state.volume_margin = None;
             state.obstacle_clearance = None;
-            check(&poses, &mut state)?;
-            let min = |a: Option<f64>, b: Option<f64>| match (a, b) {
-                (Some(a), Some(b)) => Some(a.min(b)),
-                (a, b) => a.or(b),
-            };
-            out.volume_margin = min(out.volume_margin, state.volume_margin);
-            out.obstacle_clearance = min(out.obstacle_clearance, state.obstacle_clearance);
+            check(poses, &mut state)?;
+            out.volume_margin = min_of(out.volume_margin, state.volume_margin);
+            out.obstacle_clearance = min_of(out.obstacle_clearance, state.obstacle_clearance);
             for v in &state.violations {
                 let depth = if v.depth.is_finite() { v.depth.max(0.0) } else { 0.0 };
                 match runs.iter_mut().rev().find(|r| r.issue.reason == v.reason).filter(|r| r.last + 1 == index) {

@@ -177,11 +177,7 @@ pub fn check_executed(mode: &PathFollowMode, motion: &Motion, robot: &dyn RobotM
             state.violations.push(Violation { reason: IssueReason::Obstacle { index }, link: nd, depth: -gap });
         }
         let links = collider.contacts(&poses.links, &mut contacts);
-        let capsule = clearance.map(|(g, _)| g.max(0.0));
-        state.obstacle_clearance = match (links, capsule) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        };
+        state.obstacle_clearance = rpar_mode_kit::motion::min_of(links, clearance.map(|(g, _)| g.max(0.0)));
         state.violations.extend(contacts.iter().map(|c| Violation { reason: c.hit.reason(), link: c.link, depth: c.depth }));
         Ok(())
     })
