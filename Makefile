@@ -7,7 +7,7 @@ export CARGO_TARGET_DIR
 CARGO ?= cargo
 XVFB := xvfb-run -a -s "-screen 0 1280x1024x24"
 
-.PHONY: deps build run test test-fast samples clippy doc fmt screenshot fuzz study-build study-check
+.PHONY: deps build run test test-fast samples clippy doc fmt screenshot fuzz study-build study-check check-toppra
 
 deps:
 	@./scripts/install-deps.sh
@@ -48,6 +48,14 @@ fmt:
 # A screenshot of the editor window, for the docs.
 screenshot: build
 	$(XVFB) $(CARGO_TARGET_DIR)/debug/rpar edit --screenshot-frame 90 --screenshot docs/img/editor.png
+
+# rpar's TOPP-RA against toppra + pinocchio (PyPI) on UR5 and Scorbot paths;
+# a developer check, not part of `make test` (it needs the Python registry).
+TOPPRA_VENV := $(HOME)/.cache/rpar/venv-toppra
+check-toppra: build
+	@test -x $(TOPPRA_VENV)/bin/python || python3 -m venv $(TOPPRA_VENV)
+	@$(TOPPRA_VENV)/bin/python -c "import toppra, pinocchio" 2>/dev/null || $(TOPPRA_VENV)/bin/pip install -q toppra==0.6.10 pin==4.1.0
+	$(TOPPRA_VENV)/bin/python scripts/check-toppra.py --rpar $(CARGO_TARGET_DIR)/debug/rpar
 
 # libFuzzer on the robot.ron and URDF parsers, 60 s each (stable toolchain).
 fuzz:

@@ -58,10 +58,11 @@ fn overrides(args: &PlanArgs, registry: &Registry) -> Result<rpar_sdk::Selection
 pub fn run_plan_command(args: &PlanArgs, registry: &Registry) -> Result<String, String> {
     let report = run_plan_with(&args.task, &args.out, registry, &overrides(args, registry)?).map_err(|e| e.to_string())?;
     let mut text = format!(
-        "{}: checks {}, duration {}, lower bound {}, energy {}",
+        "{}: checks {}, duration {}, time-optimal {}, lower bound {}, energy {}",
         report.task,
         if report.checks.passed { "passed" } else { "FAILED" },
         report.duration_s.map_or("-".into(), |d| format!("{d:.4} s")),
+        report.t_star_s.map_or("-".into(), |d| format!("{d:.4} s")),
         report.lower_bound_s.map_or("-".into(), |d| format!("{d:.4} s")),
         report.energy.map_or("-".into(), |e| format!("{e:.4}")),
     );

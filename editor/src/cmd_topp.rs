@@ -67,7 +67,7 @@ pub fn run(args: &ToppArgs, registry: &Registry) -> Result<String, String> {
         let value = if args.ladder { serde_json::to_string_pretty(&reports) } else { serde_json::to_string_pretty(&reports.first()) };
         return value.map_err(|e| e.to_string());
     }
-    let mut out = String::from("optimizer                kappa_tau kappa_v   duration_s  lower_bound_s  gap_%    energy   iterations  solve_us");
+    let mut out = String::from("optimizer                kappa_tau kappa_v   duration_s  t_star_s     vs_T*_%  lower_bound_s  gap_%    energy   iterations  solve_us");
     if args.repeat > 0 {
         out += &format!("  median_us  min_us (of {} calls)", args.repeat);
     }
@@ -77,9 +77,13 @@ pub fn run(args: &ToppArgs, registry: &Registry) -> Result<String, String> {
             Some(lb) if lb > 0.0 => (format!("{lb:.6}"), format!("{:.4}", 100.0 * (r.duration - lb) / lb)),
             _ => ("-".into(), "-".into()),
         };
+        let (ts, vs) = match (r.t_star, r.gap_to_t_star) {
+            (Some(ts), Some(g)) => (format!("{ts:.6}"), format!("{:.4}", 100.0 * g)),
+            _ => ("-".into(), "-".into()),
+        };
         out += &format!(
-            "{:<24} {:<9} {:<9} {:<11.6} {:<14} {:<8} {:<8.4} {:<11} {:<8.0}",
-            r.optimizer, r.kappa_tau, r.kappa_v, r.duration, lb, gap, r.energy, r.iterations, r.solve_us
+            "{:<24} {:<9} {:<9} {:<11.6} {:<12} {:<8} {:<14} {:<8} {:<8.4} {:<11} {:<8.0}",
+            r.optimizer, r.kappa_tau, r.kappa_v, r.duration, ts, vs, lb, gap, r.energy, r.iterations, r.solve_us
         );
         if let Some(t) = r.repeat {
             out += &format!("  {:<9.1}  {:.1}", t.median_us, t.min_us);

@@ -31,6 +31,7 @@ use crate::session::EditorSession;
 pub use export::{ExportReport, export_current};
 pub use robot::use_robot_request as robot_request_for;
 pub use simulation::{HintAction, TuningHint, loop_hint, tuning_hints};
+pub use trajectory::Figures;
 
 /// Every planning panel.
 pub struct PlanningPanelsPlugin;

@@ -393,11 +393,7 @@ pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: b
     drop(prepared);
     let summary = match &replan.plan {
         Some((_, traj, sim)) => {
-            let bound = traj
-                .lower_bound
-                .filter(|lb| *lb > 0.0)
-                .map(|lb| format!(", at most {:.2} % above time-optimal", 100.0 * (traj.duration / lb - 1.0)))
-                .unwrap_or_default();
+            let bound = format!(", {}", crate::planning_panels::Figures::of(traj).gap_text());
             let sim = match sim {
                 Some(r) if r.completed() && violates => format!(
                     "; simulation completed (max m_u {:.2}) but the executed motion violates a check: {}",

@@ -70,6 +70,13 @@ pub struct ToppReport {
     pub duration: f64,
     /// Certified lower bound (s), when the optimiser gives one.
     pub lower_bound: Option<f64>,
+    /// T*, the time-optimal duration of the same discretised problem (s),
+    /// when the optimiser computes it.
+    #[serde(default)]
+    pub t_star: Option<f64>,
+    /// `(duration − T*)/T*`.
+    #[serde(default)]
+    pub gap_to_t_star: Option<f64>,
     /// E_opt.
     pub energy: f64,
     /// Solver iterations.
@@ -165,6 +172,8 @@ pub fn topp_reports(
             kappa_v,
             duration: traj.duration,
             lower_bound: traj.lower_bound,
+            t_star: traj.t_star,
+            gap_to_t_star: traj.gap_to_t_star(),
             energy: traj.energy,
             iterations: traj.iterations,
             solve_us,

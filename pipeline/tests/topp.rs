@@ -18,7 +18,7 @@ fn reports_have_the_cli_fields_and_match_the_one_shot_solves() {
     let r = topp_reports(&robot, &LogBarrierOptimizer, "optimizer/log-barrier", &path, &limits, &req).unwrap();
     assert_eq!(r.len(), 1);
     let v = serde_json::to_value(&r[0]).unwrap();
-    for key in ["optimizer", "kappa_tau", "kappa_v", "duration", "lower_bound", "energy", "iterations", "solve_us", "b", "tau", "qd", "qd_mid", "resampled"] {
+    for key in ["optimizer", "kappa_tau", "kappa_v", "duration", "lower_bound", "t_star", "gap_to_t_star", "energy", "iterations", "solve_us", "b", "tau", "qd", "qd_mid", "resampled"] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
     assert_eq!(v["b"].as_array().unwrap().len(), 41);
@@ -26,6 +26,12 @@ fn reports_have_the_cli_fields_and_match_the_one_shot_solves() {
     let direct = LogBarrierOptimizer.optimize(&robot, &path, &limits, &params).unwrap();
     assert_eq!(r[0].duration, direct.duration);
     assert!(r[0].lower_bound.unwrap() <= r[0].duration);
+    // T* lies between the certified bound and the duration, much closer to
+    // the duration than the bound is at this κ.
+    let (ts, gap) = (r[0].t_star.unwrap(), r[0].gap_to_t_star.unwrap());
+    assert!(r[0].lower_bound.unwrap() <= ts && ts <= r[0].duration, "T* {ts}");
+    assert_eq!(gap, (r[0].duration - ts) / ts);
+    assert!(r[0].duration - ts < 0.5 * (r[0].duration - r[0].lower_bound.unwrap()));
     let resampled = r[0].resampled.as_ref().unwrap();
     assert!((resampled.t.last().unwrap() - direct.duration).abs() <= 0.01 + 1e-12, "the samples cover the duration");
     assert_eq!(resampled.tau.len(), resampled.t.len());
@@ -35,9 +41,13 @@ fn reports_have_the_cli_fields_and_match_the_one_shot_solves() {
     for e in &ladder {
         let one = LogBarrierOptimizer.optimize(&robot, &path, &limits, &OptimizerParams { kappa_tau: e.kappa_tau, kappa_v: e.kappa_v, ..params }).unwrap();
         assert_eq!(e.duration, one.duration, "κ = ({}, {})", e.kappa_tau, e.kappa_v);
+        // One T* for the whole ladder (one prepared path), equal to the
+        // single call's to the continuation's certified accuracy.
+        assert_eq!(e.t_star, ladder[0].t_star);
+        assert!((e.t_star.unwrap() - ts).abs() <= rpar_optim_logbarrier::exact::RELATIVE_GAP * ts);
     }
     let reach = topp_reports(&robot, &ReachabilityOptimizer, "optimizer/reachability", &path, &limits, &req).unwrap();
-    assert!(reach[0].lower_bound.is_none() && reach[0].optimizer == "optimizer/reachability");
+    assert!(reach[0].lower_bound.unwrap() <= reach[0].duration && reach[0].optimizer == "optimizer/reachability");
     assert!(r[0].repeat.is_none() && v.get("repeat").is_none(), "no repeat unless asked");
 }
 

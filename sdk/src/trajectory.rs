@@ -41,6 +41,10 @@ pub struct Trajectory {
     /// A certified lower bound on the time-optimal duration of the same
     /// discretised problem, when the optimiser provides one (s).
     pub lower_bound: Option<f64>,
+    /// T*, the time-optimal duration of the same discretised problem (to the
+    /// optimiser's stated accuracy), when the optimiser computes it (s).
+    #[serde(default)]
+    pub t_star: Option<f64>,
     /// Solver iterations used.
     pub iterations: usize,
 }
@@ -59,6 +63,12 @@ impl Trajectory {
             t.push(acc);
         }
         t
+    }
+
+    /// How much slower than the time-optimal T* this trajectory is,
+    /// `(T − T*)/T*`.
+    pub fn gap_to_t_star(&self) -> Option<f64> {
+        self.t_star.filter(|t| *t > 0.0).map(|t| (self.duration - t) / t)
     }
 
     /// Relative gap to the certified lower bound, `(T − T_lb)/T_lb`.

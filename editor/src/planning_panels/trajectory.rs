@@ -108,6 +108,10 @@ pub struct Figures {
     pub lower_bound: Option<f64>,
     /// (T − T_lb)/T_lb in %.
     pub gap_percent: Option<f64>,
+    /// T*, the time-optimal duration of the same problem (s).
+    pub t_star: Option<f64>,
+    /// (T − T*)/T* in %.
+    pub slower_percent: Option<f64>,
     /// Solver iterations.
     pub iterations: usize,
 }
@@ -120,15 +124,21 @@ impl Figures {
             energy: traj.energy,
             lower_bound: traj.lower_bound,
             gap_percent: traj.optimality_gap().map(|g| 100.0 * g),
+            t_star: traj.t_star,
+            slower_percent: traj.gap_to_t_star().map(|g| 100.0 * g),
             iterations: traj.iterations,
         }
     }
 
-    /// "at most x % above time-optimal", or why that is unknown.
+    /// "x % slower than the time-optimal T* s" when the optimiser reports
+    /// T*; else "at most x % above time-optimal" from the certified bound;
+    /// else why that is unknown.
     pub fn gap_text(&self) -> String {
-        match self.gap_percent {
-            Some(g) => format!("at most {g:.2} % above time-optimal"),
-            None => "no certified bound".to_owned(),
+        match (self.t_star, self.slower_percent, self.gap_percent) {
+            (Some(ts), Some(g), _) if g < 0.005 => format!("time-optimal ({ts:.3} s)"),
+            (Some(ts), Some(g), _) => format!("{g:.2} % slower than the time-optimal {ts:.3} s"),
+            (_, _, Some(g)) => format!("at most {g:.2} % above time-optimal"),
+            _ => "no certified bound".to_owned(),
         }
     }
 }
@@ -330,6 +340,7 @@ mod tests {
             duration,
             energy: 0.3,
             lower_bound,
+            t_star: None,
             iterations: 17,
         }
     }
@@ -364,6 +375,11 @@ mod tests {
         assert!(rows[1].selected && !rows[0].selected);
         let f = rows[1].result.as_ref().expect("solved");
         assert_eq!(f.gap_text(), "at most 20.00 % above time-optimal");
+        // With T*, the exact figure replaces the loose bound.
+        let exact = Figures::of(&Trajectory { t_star: Some(1.1), ..trajectory(1.2, Some(1.0)) });
+        assert_eq!(exact.gap_text(), "9.09 % slower than the time-optimal 1.100 s");
+        let optimal = Figures::of(&Trajectory { t_star: Some(1.2), ..trajectory(1.2, Some(1.2)) });
+        assert_eq!(optimal.gap_text(), "time-optimal (1.200 s)");
         assert_eq!(f.iterations, 17);
         assert_eq!(rows[2].result, Err("no".into()));
         // Without a ladder (and no trajectory), the table is empty, not a panic.

@@ -104,6 +104,7 @@ pub fn run_planner(planner: &Planner, out_dir: &Path) -> Result<PlanReport, Plan
     };
     report.duration_s = Some(traj.duration);
     report.lower_bound_s = traj.lower_bound;
+    report.t_star_s = traj.t_star;
     report.energy = Some(traj.energy);
     report.max_ee_speed_m_s = Some(max_ee_speed(robot, traj));
     report.max_joint_speed = Some(table_max(&traj.qd));

@@ -261,6 +261,9 @@ pub struct PlanReport {
     pub duration_s: Option<f64>,
     /// Certified lower bound (s).
     pub lower_bound_s: Option<f64>,
+    /// T*, the time-optimal duration of the same discretised problem (s).
+    #[serde(default)]
+    pub t_star_s: Option<f64>,
     /// E_opt.
     pub energy: Option<f64>,
     /// Largest EE speed on the grid (m/s).

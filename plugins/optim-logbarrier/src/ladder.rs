@@ -53,6 +53,7 @@ pub fn solve_ladder(
     let kvs = sorted_desc(kappa_vs);
     let mut b = prep.start.b.clone();
     let mut ws = Workspace::default();
+    let mut work = Vec::new();
     let mut warm = false;
     let mut solved: Vec<LadderEntry> = Vec::with_capacity(kts.len() * kvs.len());
     for (vi, &kv) in kvs.iter().enumerate() {
@@ -61,7 +62,8 @@ pub fn solve_ladder(
             let t = Instant::now();
             let sol = solve::solve_from(&prep, &mut b, kt, kv, params, warm, &mut ws)?;
             warm = true;
-            let trajectory = output::build_trajectory(path, &prep.coef, &sol.b, sol.iterations, sol.certificate.map(|c| c.lower_bound));
+            let mut trajectory = output::build_trajectory(path, &prep.coef, &sol.b, sol.iterations, sol.certificate.map(|c| c.lower_bound));
+            trajectory.t_star = solve::t_star_for(&prep, &trajectory, &sol.b, kt, kv, &mut ws, &mut work);
             solved.push(LadderEntry { kappa_tau: kt, kappa_v: kv, trajectory, solve_us: t.elapsed().as_secs_f64() * 1e6 + setup_us });
             setup_us = 0.0;
         }
@@ -98,16 +100,18 @@ pub fn smallest_kappa_for_duration(
     let prep = Prepared::new(robot, path, limits, params.b_start, params.b_end)?;
     let mut b = prep.start.b.clone();
     let mut ws = Workspace::default();
+    let mut work = Vec::new();
     let mut best = None;
     let mut warm = false;
     for kt in sorted_desc(kappa_taus) {
         coefficients::validate_params(&OptimizerParams { kappa_tau: kt, kappa_v, ..*params })?;
         let sol = solve::solve_from(&prep, &mut b, kt, kappa_v, params, warm, &mut ws)?;
         warm = true;
-        let trajectory = output::build_trajectory(path, &prep.coef, &sol.b, sol.iterations, sol.certificate.map(|c| c.lower_bound));
+        let mut trajectory = output::build_trajectory(path, &prep.coef, &sol.b, sol.iterations, sol.certificate.map(|c| c.lower_bound));
         if trajectory.duration < t_required {
             break;
         }
+        trajectory.t_star = solve::t_star_for(&prep, &trajectory, &sol.b, kt, kappa_v, &mut ws, &mut work);
         best = Some(LadderEntry { kappa_tau: kt, kappa_v, trajectory, solve_us: t0.elapsed().as_secs_f64() * 1e6 });
     }
     Ok(best)

@@ -9,8 +9,8 @@
 //!   start built by reachability ([`start`], [`chain`], [`lp2`]), with a
 //!   **certified lower bound** from the duality gap ([`gap`]), the κ ladder
 //!   and "smallest κ with duration ≥ T" ([`ladder`]);
-//! * `optimizer/reachability` ([`ReachabilityOptimizer`]): exact TOPP-RA on
-//!   the grid-point formulation ([`reachability`]; do not compare it with
+//! * `optimizer/reachability` ([`ReachabilityOptimizer`]): TOPP-RA on
+//!   the grid-point formulation with a certified lower bound ([`reachability`]; do not compare it with
 //!   the midpoint formulation);
 //! * [`output`] (Table B-2), [`resample`] (uniform time step) and [`pathgen`]
 //!   (a [`JointPath`](rpar_sdk::JointPath) from closures). `rpar topp`'s
@@ -30,6 +30,7 @@
 pub mod barrier;
 pub mod chain;
 pub mod coefficients;
+pub mod exact;
 pub mod gap;
 pub mod ladder;
 pub mod lp2;
@@ -117,7 +118,7 @@ impl RparPlugin for OptimLogBarrierPlugin {
             "optimizer/reachability",
             env!("CARGO_PKG_NAME"),
             env!("CARGO_PKG_VERSION"),
-            "exact bang-bang TOPP by reachability analysis (TOPP-RA), grid-point formulation",
+            "bang-bang TOPP by reachability analysis (TOPP-RA), grid-point formulation, certified bound",
         )?;
         registry.register::<OptimizerKind>(info, |_: &ProviderConfig| -> Result<Box<dyn Optimizer>, ProviderError> {
             Ok(Box::new(ReachabilityOptimizer))

@@ -63,6 +63,7 @@ pub fn build_trajectory(path: &JointPath, coef: &PathCoefficients, b: &[f64], it
         duration,
         energy,
         lower_bound,
+        t_star: None,
         iterations,
     }
 }

@@ -1,15 +1,24 @@
-//! `optimizer/reachability`: exact time-optimal path parameterisation by
+//! `optimizer/reachability`: time-optimal path parameterisation by
 //! reachability analysis (TOPP-RA, Pham & Pham 2018).
 //!
 //! **Formulation (grid points, not midpoints).** The state is x_i = ṡ²(s_i),
 //! the control u_i = s̈ on segment i, `x_{i+1} = x_i + 2Δs·u_i`. Torque
 //! `τ = m(s_i) u_i + c(s_i) x_i + g(s_i)` is bounded at the grid points
 //! s_0 … s_{N−1} and the velocity `q'(s_i)² x_i ≤ q̇max²` at s_0 … s_N. Every
-//! constraint of stage i involves (u_i, x_i) only, so a larger x_i never
-//! shrinks the set of admissible x_{i+1} by itself beyond what the controllable
-//! set K_{i+1} already accounts for, and the greedy forward pass (largest
-//! x_{i+1} ∈ K_{i+1} at every step, after the backward controllable sets) is
-//! time-optimal for this discretisation (Pham & Pham 2018, Thm. 1).
+//! constraint of stage i involves (u_i, x_i) only. The backward pass gives
+//! the controllable sets K_i, the greedy forward pass the largest
+//! x_{i+1} ∈ K_{i+1} at every step (Pham & Pham 2018), and the forward
+//! reachable sets the exact range of every x_i over the feasible set.
+//!
+//! **Optimality.** The greedy profile is optimal when it reaches the top of
+//! every range (it is then the componentwise maximum of the feasible set,
+//! and the duration decreases in every x_i). That holds when every stage's
+//! upper boundary in x_{i+1} is non-decreasing in x_i, but not where a torque
+//! row has positive coefficients on both (near q' = 0: the ends of a
+//! rest-to-rest joint-space path, a joint reversing): there the largest x_i
+//! forces a stop at s_{i+1}. So the provider reports the certified bound
+//! T* ≥ T(max of every range) as `lower_bound`: equal to the duration when
+//! the greedy profile is optimal, a few 0.01 % below it otherwise.
 //!
 //! **Do not mix it with the midpoint formulation** of the barrier method
 //! (`optimizer/log-barrier`, eq. 4.15–4.24): there the velocity bound of
@@ -29,7 +38,7 @@ use rpar_sdk::{JointPath, Limits, Optimizer, OptimizerParams, PlanError, RobotMo
 
 use crate::chain::{self, ChainFailure};
 use crate::coefficients::{self, PathCoefficients, Sampling};
-use crate::lp2::HalfPlane;
+use crate::lp2::{HalfPlane, Interval};
 use crate::output;
 
 /// Joint j's two torque half-planes at stage i, in (x_i, x_{i+1}).
@@ -103,8 +112,57 @@ fn diagnose(coef: &PathCoefficients, f: ChainFailure, b_start: f64) -> PlanError
     PlanError::Infeasible { first_segment: i, last_segment: i, joint: worst.0, constraint: Constraint::Torque, excess: worst.1.max(0.0) }
 }
 
-/// Solves the grid-point problem exactly. Returns b (x_0 … x_N) and the coefficients.
-pub fn solve_grid(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, b_start: f64, b_end: f64) -> Result<(Vec<f64>, PathCoefficients), PlanError> {
+/// The grid-point problem solved by TOPP-RA, with what is known about its optimum.
+#[derive(Clone, Debug)]
+pub struct GridSolution {
+    /// b_0 … b_N of the greedy pass.
+    pub b: Vec<f64>,
+    /// The exact range of every b_i over the feasible set (forward reachable
+    /// sets intersected with the controllable ones).
+    pub ranges: Vec<Interval>,
+    /// The coefficients at the grid points.
+    pub coef: PathCoefficients,
+}
+
+impl GridSolution {
+    /// The duration of [`Self::b`].
+    pub fn duration(&self) -> f64 {
+        duration(&self.b)
+    }
+
+    /// A certified lower bound on the grid-point optimum T*: the duration is
+    /// decreasing in every b_i and no feasible b_i exceeds `ranges[i].hi`, so
+    /// T* ≥ T(hi). Equal to the duration when the greedy profile reaches every
+    /// upper end (then it is the optimum).
+    pub fn lower_bound(&self) -> f64 {
+        let hi: Vec<f64> = self.ranges.iter().map(|r| r.hi).collect();
+        duration(&hi).min(self.duration())
+    }
+
+    /// Whether the greedy profile is the componentwise maximum of the
+    /// feasible set, hence time-optimal (relative tolerance 1e-9).
+    pub fn is_optimal(&self) -> bool {
+        self.b.iter().zip(&self.ranges).all(|(b, r)| *b >= r.hi - 1e-9 * (1.0 + r.hi.abs()))
+    }
+}
+
+fn duration(b: &[f64]) -> f64 {
+    rpar_sdk::Trajectory::time_stamps(b).last().copied().unwrap_or(0.0)
+}
+
+/// Solves the grid-point problem by TOPP-RA: backward controllable sets,
+/// greedy forward pass, and the forward reachable sets for the bound.
+///
+/// The greedy pass is optimal when every stage polygon's upper boundary in
+/// x_{i+1} is non-decreasing in x_i. Near a point where the path stands
+/// still in joint space (q' = 0, e.g. both ends of a rest-to-rest
+/// joint-space path) a torque row can have positive coefficients on both
+/// x_i and x_{i+1}: taking the largest x_i then forces a full stop at
+/// s_{i+1}. The profile is still feasible (an interior b_i = 0 is a stop,
+/// not a failure); it is then slower than the optimum by at most
+/// T(b) − [`GridSolution::lower_bound`] (0.09 % on a UR5 rest-to-rest line,
+/// README).
+pub fn solve_grid(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, b_start: f64, b_end: f64) -> Result<GridSolution, PlanError> {
     let coef = PathCoefficients::evaluate(robot, path, limits, Sampling::GridPoints)?;
     let n = coef.n_segments;
     let stage = |i: usize, out: &mut Vec<HalfPlane>| grid_stage_planes(&coef, i, out);
@@ -113,10 +171,13 @@ pub fn solve_grid(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, b_s
     if let Some(i) = (0..n).find(|&i| !b[i].is_finite()) {
         return Err(PlanError::InvalidPath(format!("the time-optimal problem is unbounded at grid point {i} (the path does not move there?)")));
     }
-    if let Some(i) = (1..n).find(|&i| b[i] <= 0.0) {
-        return Err(PlanError::Infeasible { first_segment: i - 1, last_segment: i, joint: 0, constraint: Constraint::Torque, excess: 0.0 });
+    // An interior b_i = 0 is a stop: feasible. Two in a row are a segment
+    // that takes forever: no timing traverses it.
+    if let Some(i) = (0..n).find(|&i| b[i] <= 0.0 && b[i + 1] <= 0.0) {
+        return Err(diagnose(&coef, ChainFailure::Stage(i), b_start));
     }
-    Ok((b, coef))
+    let ranges = chain::forward_reachable(&k, b_start, stage).map_err(|f| diagnose(&coef, f, b_start))?;
+    Ok(GridSolution { b, ranges, coef })
 }
 
 /// The reachability provider.
@@ -124,10 +185,15 @@ pub fn solve_grid(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, b_s
 pub struct ReachabilityOptimizer;
 
 impl Optimizer for ReachabilityOptimizer {
-    /// Time-optimal (bang-bang) parameterisation; κ in `params` is ignored.
+    /// Bang-bang parameterisation with its certified bound; κ in `params` is ignored.
     fn optimize(&self, robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams) -> Result<Trajectory, PlanError> {
         coefficients::validate_params(params)?;
-        let (b, coef) = solve_grid(robot, path, limits, params.b_start, params.b_end)?;
-        Ok(output::build_trajectory(path, &coef, &b, 0, None))
+        let sol = solve_grid(robot, path, limits, params.b_start, params.b_end)?;
+        // With viscous friction the rows are conservative: no bound holds.
+        let certified = !sol.coef.has_viscous();
+        let mut traj = output::build_trajectory(path, &sol.coef, &sol.b, 0, certified.then(|| sol.lower_bound()));
+        // T* is known exactly when the greedy profile is the componentwise maximum.
+        traj.t_star = (certified && sol.is_optimal()).then_some(traj.duration);
+        Ok(traj)
     }
 }

@@ -1,12 +1,13 @@
 //! The log-barrier solve: coefficients → problem → strictly feasible start →
 //! Newton (with a κ continuation on cold starts) → certified trajectory.
 
-use std::cell::RefCell;
+use std::cell::{OnceCell, RefCell};
 
 use rpar_sdk::{JointPath, Limits, OptimizerParams, PathDynamics, PlanError, RobotModel, Trajectory};
 
 use crate::barrier::BarrierProblem;
 use crate::coefficients::{self, PathCoefficients, Sampling};
+use crate::exact::{self, ExactOptimum};
 use crate::gap::{self, GapCertificate};
 use crate::newton::{self, NewtonSettings, Workspace};
 use crate::output;
@@ -22,6 +23,8 @@ pub struct Prepared {
     pub problem: BarrierProblem,
     /// Feasibility data and the strictly feasible start.
     pub start: Start,
+    /// T* of the problem, once a solve asked for it (κ-independent).
+    exact: OnceCell<Option<ExactOptimum>>,
 }
 
 impl Prepared {
@@ -36,7 +39,14 @@ impl Prepared {
     }
 
     fn empty() -> Self {
-        Self { coef: PathCoefficients::empty(Sampling::Midpoints), problem: BarrierProblem::empty(), start: Start::empty() }
+        Self { coef: PathCoefficients::empty(Sampling::Midpoints), problem: BarrierProblem::empty(), start: Start::empty(), exact: OnceCell::new() }
+    }
+
+    /// T* of this problem ([`exact::continue_to_optimum`] from the solution
+    /// `b` at (κ_τ, κ_v)), computed on the first call and kept: every later
+    /// solve of the prepared path gets the same value. `work` is scratch.
+    pub fn exact_optimum(&self, b: &[f64], kappa_tau: f64, kappa_v: f64, ws: &mut Workspace, work: &mut Vec<f64>) -> Option<ExactOptimum> {
+        *self.exact.get_or_init(|| exact::continue_to_optimum(&self.problem, b, &self.start.upper, kappa_tau, kappa_v, ws, work))
     }
 
     /// [`Self::new`] into `self`, reusing its buffers. On error `self` is unspecified.
@@ -54,6 +64,7 @@ impl Prepared {
         if path.n_segments() < 2 && b_start == 0.0 && b_end == 0.0 {
             return Err(PlanError::InvalidPath("rest-to-rest needs N ≥ 2 segments".into()));
         }
+        self.exact = OnceCell::new();
         self.coef.evaluate_into(robot, path, limits, Sampling::Midpoints, pd)?;
         self.problem.rebuild(&self.coef, b_start, b_end);
         start::feasible_start_into(&self.problem, start_scratch, &mut self.start)
@@ -78,17 +89,26 @@ pub(crate) struct Scratch {
     pub(crate) start_scratch: StartScratch,
     newton: Workspace,
     b: Vec<f64>,
+    /// The T* continuation's iterate.
+    exact_b: Vec<f64>,
 }
 
 impl Default for Scratch {
     fn default() -> Self {
-        Self { prep: Prepared::empty(), pd: PathDynamics::default(), start_scratch: StartScratch::default(), newton: Workspace::default(), b: Vec::new() }
+        Self {
+            prep: Prepared::empty(),
+            pd: PathDynamics::default(),
+            start_scratch: StartScratch::default(),
+            newton: Workspace::default(),
+            b: Vec::new(),
+            exact_b: Vec::new(),
+        }
     }
 }
 
 impl Scratch {
     fn capacity_bytes(&self) -> usize {
-        self.prep.capacity_bytes() + self.start_scratch.capacity_bytes() + self.newton.capacity_bytes() + self.b.capacity() * size_of::<f64>()
+        self.prep.capacity_bytes() + self.start_scratch.capacity_bytes() + self.newton.capacity_bytes() + (self.b.capacity() + self.exact_b.capacity()) * size_of::<f64>()
     }
 }
 
@@ -183,25 +203,35 @@ fn solve_in_place(
 pub fn solve(prep: &Prepared, path: &JointPath, params: &OptimizerParams) -> Result<(Trajectory, Solution), PlanError> {
     coefficients::validate_params(params)?;
     with_scratch(|s| {
-        let (traj, iterations, grad_norm, certificate) = solve_with(prep, path, params, &mut s.newton, &mut s.b)?;
+        let (traj, iterations, grad_norm, certificate) = solve_with(prep, path, params, &mut s.newton, &mut s.b, &mut s.exact_b)?;
         Ok((traj, Solution { b: s.b.clone(), iterations, grad_norm, certificate }))
     })
 }
 
 /// Solves from `prep.start` in the buffers `ws`, `b` (b holds the solution
-/// after) and builds the trajectory.
+/// after; `work` is the T* continuation's scratch) and builds the trajectory
+/// with its T*.
 fn solve_with(
     prep: &Prepared,
     path: &JointPath,
     params: &OptimizerParams,
     ws: &mut Workspace,
     b: &mut Vec<f64>,
+    work: &mut Vec<f64>,
 ) -> Result<(Trajectory, usize, f64, Option<GapCertificate>), PlanError> {
     b.clear();
     b.extend_from_slice(&prep.start.b);
     let (iterations, grad_norm, certificate) = solve_in_place(prep, b, params.kappa_tau, params.kappa_v, params, false, ws)?;
-    let traj = output::build_trajectory(path, &prep.coef, b, iterations, certificate.map(|c| c.lower_bound));
+    let mut traj = output::build_trajectory(path, &prep.coef, b, iterations, certificate.map(|c| c.lower_bound));
+    traj.t_star = t_star_for(prep, &traj, b, params.kappa_tau, params.kappa_v, ws, work);
     Ok((traj, iterations, grad_norm, certificate))
+}
+
+/// T* for a trajectory of `prep` at (κ_τ, κ_v) whose solution is `b`: the
+/// cached optimum, capped at the trajectory's own duration (both are
+/// feasible; the cap only removes round-off at tiny κ).
+pub(crate) fn t_star_for(prep: &Prepared, traj: &Trajectory, b: &[f64], kappa_tau: f64, kappa_v: f64, ws: &mut Workspace, work: &mut Vec<f64>) -> Option<f64> {
+    prep.exact_optimum(b, kappa_tau, kappa_v, ws, work).map(|e| e.t_star.min(traj.duration))
 }
 
 /// The whole pipeline for one κ pair: validate, evaluate, start, solve. The
@@ -210,8 +240,8 @@ fn solve_with(
 pub fn optimize(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams) -> Result<Trajectory, PlanError> {
     coefficients::validate_params(params)?;
     with_scratch(|s| {
-        let Scratch { prep, pd, start_scratch, newton, b } = s;
+        let Scratch { prep, pd, start_scratch, newton, b, exact_b } = s;
         prep.prepare_into(robot, path, limits, params.b_start, params.b_end, pd, start_scratch)?;
-        solve_with(prep, path, params, newton, b).map(|(t, ..)| t)
+        solve_with(prep, path, params, newton, b, exact_b).map(|(t, ..)| t)
     })
 }

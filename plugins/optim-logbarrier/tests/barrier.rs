@@ -5,6 +5,7 @@
 mod common;
 
 use common::{PlanarArm, exact_duration, midpoint_rows};
+use rpar_optim_logbarrier::exact::RELATIVE_GAP;
 use rpar_optim_logbarrier::barrier::BarrierProblem;
 use rpar_optim_logbarrier::coefficients::{PathCoefficients, Sampling};
 use rpar_optim_logbarrier::output::midpoint_velocities;
@@ -95,6 +96,44 @@ fn barrier_solutions_are_certified_against_the_exact_optimum() {
             assert!(gap <= kt + kv / 2.0 + 1e-6, "κ=({kt},{kv}): gap {gap} above κ_τ + κ_v/2 + ε");
             assert_strictly_inside(&robot, &path, &t);
         }
+    }
+}
+
+#[test]
+fn every_solve_reports_the_exact_optimum_t_star() {
+    // T* from the κ → 0 continuation equals the independent SOCP optimum to
+    // its certificate (RELATIVE_GAP = 1e-5), whatever κ was asked.
+    let n = 60;
+    let path = swing(n);
+    for robot in [torque_bound(), velocity_bound()] {
+        let exact = exact_duration(n, &midpoint_rows(&robot, &path), 0.0, 0.0);
+        for (kt, kv) in [(2.51, 2.51), (0.631, 2.51), (0.04, 0.158), (1e-3, 1e-3)] {
+            let t = solve_one(&robot, &path, kt, kv);
+            let ts = t.t_star.expect("T* on a certified problem");
+            assert!(ts >= exact * (1.0 - 1e-9) && ts - exact <= RELATIVE_GAP * exact, "κ=({kt},{kv}): T* = {ts}, exact {exact}");
+            let gap = t.gap_to_t_star().unwrap();
+            assert!(gap >= 0.0 && (t.duration - ts) / ts == gap);
+            // Tighter than the certified bound of the κ solution.
+            assert!(ts >= t.lower_bound.unwrap());
+        }
+    }
+    // Viscous friction: no certificate, so no T* either.
+    let mut robot = torque_bound();
+    robot.friction = [rpar_sdk::Friction { coulomb: 0.8, viscous: 0.5 }; 2];
+    assert!(solve_one(&robot, &path, 0.04, 0.04).t_star.is_none());
+}
+
+#[test]
+fn the_ladder_shares_one_t_star() {
+    let path = swing(40);
+    let robot = torque_bound();
+    let ladder = solve_ladder(&robot, &path, robot.limits(), &rpar_sdk::optimizer::KAPPA_TAU_LADDER, &rpar_sdk::optimizer::KAPPA_V_LADDER, &OptimizerParams::default()).unwrap();
+    let exact = exact_duration(40, &midpoint_rows(&robot, &path), 0.0, 0.0);
+    for e in &ladder {
+        let ts = e.trajectory.t_star.unwrap();
+        assert_eq!(ts, ladder[0].trajectory.t_star.unwrap(), "κ ({}, {})", e.kappa_tau, e.kappa_v);
+        assert!(ts >= exact * (1.0 - 1e-9) && ts - exact <= RELATIVE_GAP * exact);
+        assert!(e.trajectory.duration >= ts);
     }
 }
 

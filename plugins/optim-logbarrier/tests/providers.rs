@@ -30,15 +30,19 @@ fn registry() -> Registry {
 }
 
 #[test]
-fn reachability_equals_the_exact_grid_point_optimum() {
+fn reachability_is_within_its_certified_bound_of_the_exact_grid_point_optimum() {
     let n = 80;
     let path = swing(n, [-0.3, 0.2], [1.5, -0.8]);
     let reach = registry().create::<OptimizerKind>("optimizer/reachability", &ProviderConfig::default()).unwrap();
     for robot in [PlanarArm::new([25.0, 12.0], [50.0, 50.0]), PlanarArm::new([60.0, 30.0], [1.2, 1.5])] {
         let t = reach.optimize(&robot, &path, robot.limits(), &OptimizerParams::default()).unwrap();
         let t_star = exact_duration(n, &grid_rows(&robot, &path), 0.0, 0.0);
-        let rel = (t.duration - t_star).abs() / t_star;
-        assert!(rel < 1e-4, "TOPP-RA {} vs exact {t_star}: {rel:e}", t.duration);
+        let lb = t.lower_bound.unwrap();
+        // T ≥ T* ≥ bound (the SOCP to ≈ 1e-10); the second joint reverses
+        // (q' = 0 inside), where the greedy pass may lose a little.
+        let rel = (t.duration - t_star) / t_star;
+        assert!(rel > -1e-9 && rel < 1e-5, "TOPP-RA {} vs exact {t_star}: {rel:e}", t.duration);
+        assert!(lb <= t_star * (1.0 + 1e-9) && lb >= t_star * (1.0 - 1e-3), "bound {lb} vs exact {t_star}");
         // Grid-point constraints hold (to round-off).
         let lim = robot.limits().joints();
         for i in 0..n {

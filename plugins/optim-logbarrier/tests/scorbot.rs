@@ -78,3 +78,4 @@ fn scorbot_arm_tilted_too_far_is_infeasible() {
     let PlanError::Infeasible { first_segment: 0, last_segment: 49, joint: 1, constraint: Constraint::Torque, excess } = err else { panic!("{err}") };
     assert!(excess > 0.0);
 }
+

@@ -108,6 +108,11 @@ pub fn check_trajectory(robot: &dyn RobotModel, path: &JointPath, limits: &Limit
     {
         return Err(format!("lower bound {lb} s for a duration of {} s", trajectory.duration));
     }
+    if let Some(ts) = trajectory.t_star
+        && !(ts.is_finite() && ts > 0.0 && ts <= trajectory.duration * (1.0 + 1e-9) && trajectory.lower_bound.is_none_or(|lb| lb <= ts * (1.0 + 1e-9)))
+    {
+        return Err(format!("T* = {ts} s for a duration of {} s (lower bound {:?})", trajectory.duration, trajectory.lower_bound));
+    }
     let ndof = path.ndof();
     for (what, table, rows) in [("q", &trajectory.q, n + 1), ("qd", &trajectory.qd, n + 1), ("qdd", &trajectory.qdd, n), ("tau", &trajectory.tau, n)] {
         // Tables are optional (empty); when given they must fit the path.

@@ -150,6 +150,11 @@ pub fn grid_rows(robot: &dyn RobotModel, path: &JointPath) -> Vec<Row> {
 /// min Σ t_i  s.t.  t_i (c_i + c_{i+1}) ≥ 2Δs, c_i² ≤ b_i, rows, b ≥ 0,
 /// b_0 = b_start, b_N = b_end: the exact optimum of the discretised problem.
 pub fn exact_duration(n: usize, rows: &[Row], b_start: f64, b_end: f64) -> f64 {
+    exact_solution(n, rows, b_start, b_end).0
+}
+
+/// [`exact_duration`] and the optimal b_0 … b_N.
+pub fn exact_solution(n: usize, rows: &[Row], b_start: f64, b_end: f64) -> (f64, Vec<f64>) {
     let nb = n + 1;
     let (ib, ic, it) = (0, nb, 2 * nb);
     let nvar = 2 * nb + n;
@@ -172,6 +177,12 @@ pub fn exact_duration(n: usize, rows: &[Row], b_start: f64, b_end: f64) -> f64 {
     // Non-negative: rows and b ≥ 0.
     let start_nn = row;
     for r in rows {
+        // Rows scaled to unit largest coefficient: the interior-point method
+        // then reaches full accuracy (unscaled torque rows of 1e4 next to
+        // velocity rows of 1 end at AlmostSolved).
+        let scale = r.a.abs().max(r.c.abs());
+        let scale = if scale > 0.0 { scale } else { 1.0 };
+        let r = Row { stage: r.stage, a: r.a / scale, c: r.c / scale, h: r.h / scale };
         if r.a != 0.0 {
             put(row, ib + r.stage, r.a, &mut ri, &mut ci, &mut vv);
         }
@@ -231,5 +242,15 @@ pub fn exact_duration(n: usize, rows: &[Row], b_start: f64, b_end: f64) -> f64 {
     solver.solve();
     let st = solver.solution.status;
     assert!(matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved), "clarabel: {st:?}");
-    solver.solution.obj_val
+    // The duration of the solver's b with the ends exactly as prescribed:
+    // its objective Σ t_i carries the ends' equality residual (≈ 1e-8 on
+    // b_0 = 0 is ≈ 1e-4 on √b_0, and 1e-5 s on the first segment's time).
+    let mut b = solver.solution.x[ib..ib + nb].to_vec();
+    b[0] = b_start;
+    b[n] = b_end;
+    for v in &mut b[1..n] {
+        *v = v.max(0.0);
+    }
+    let duration = b.windows(2).map(|p| 2.0 / n as f64 / (p[0].sqrt() + p[1].sqrt())).sum();
+    (duration, b)
 }

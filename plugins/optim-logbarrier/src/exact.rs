@@ -1,0 +1,101 @@
+//! T*: the time-optimal duration of the same discretised problem.
+//!
+//! The barrier solution for κ is deliberately slower than the optimum (the
+//! barrier keeps it off the bounds, §4.4.4), and its certified bound
+//! T − Σw − ε ([`crate::gap`]) is loose for the κ a user picks (Σw ≈ κ_τ + κ_v/2
+//! is seconds at the thesis' κ). The optimum itself costs a few Newton
+//! stages more: continue the central path from the solution with κ divided by
+//! [`STAGE_FACTOR`] per stage, certifying each iterate, until the certified gap
+//! is below [`RELATIVE_GAP`] of the duration. The problem does not depend on
+//! κ, so one T* serves every solve of a prepared path
+//! ([`crate::Prepared::exact_optimum`]).
+
+use crate::barrier::BarrierProblem;
+use crate::gap;
+use crate::newton::{self, NewtonSettings, Workspace};
+
+/// Stop when the certified gap is below this fraction of the duration: a
+/// "x.xx % slower than T*" is then exact in its last digit. (Much below,
+/// ≈ 1e-6, the barrier's Hessian at κ ≈ 1e-9 is too ill-conditioned for
+/// Newton to converge, and the certificate's residual term grows.)
+pub const RELATIVE_GAP: f64 = 1e-4;
+
+/// κ is divided by this per continuation stage.
+pub const STAGE_FACTOR: f64 = 1000.0;
+
+/// Newton steps between two certificates, and chunks per stage.
+const CHUNK: usize = 4;
+const MAX_CHUNKS: usize = 15;
+
+/// At most this many stages after the solution's own (κ shrinks by 1e24 at most).
+const MAX_STAGES: usize = 8;
+
+/// The optimum of the discretised problem, to within its certificate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExactOptimum {
+    /// T(b̂) at the last stage: a feasible duration within `RELATIVE_GAP` of
+    /// the optimum (s).
+    pub t_star: f64,
+    /// Its certified lower bound: the optimum lies in `[lower_bound, t_star]`.
+    pub lower_bound: f64,
+    /// Newton steps over all stages.
+    pub iterations: usize,
+}
+
+/// Continues from the strictly feasible barrier solution `b` at
+/// (κ_τ, κ_v) toward κ → 0 in `work` (overwritten). `upper` are the
+/// feasible set's upper bounds on every b_i (for the certificate). `None`
+/// when no certificate exists (viscous friction) or the continuation stalls
+/// before the target.
+pub fn continue_to_optimum(
+    p: &BarrierProblem,
+    b: &[f64],
+    upper: &[f64],
+    kappa_tau: f64,
+    kappa_v: f64,
+    ws: &mut Workspace,
+    work: &mut Vec<f64>,
+) -> Option<ExactOptimum> {
+    if p.viscous || !(kappa_tau > 0.0 && kappa_v > 0.0) {
+        return None;
+    }
+    work.clear();
+    work.extend_from_slice(b);
+    // The barrier weights at the end: half the target gap (the other half
+    // is for the residual term ε of an iterate that is not exactly optimal).
+    let weights_now = p.barrier_weight_sum(p.weights(kappa_tau, kappa_v));
+    let target = 0.5 * RELATIVE_GAP * p.duration(b);
+    let last = (target / weights_now).min(1.0);
+    // Intermediate stages to 1e-9; the last one toward 1e-11 (the residual
+    // term ε is ‖r‖ times the b ranges, up to 1e3: a tight gradient keeps it
+    // below the barrier weights). Newton runs in chunks of CHUNK steps with a
+    // certificate after each, so no step is taken once the target is met.
+    let mut iterations = 0;
+    let mut scale = 1.0;
+    // Stage 0 re-certifies the solution itself (no Newton step when it has
+    // converged): a κ already below the target costs nothing more.
+    for _ in 0..=MAX_STAGES {
+        let w = p.weights(kappa_tau * scale, kappa_v * scale);
+        let final_stage = scale <= last;
+        let settings = NewtonSettings { tolerance: if final_stage { 1e-11 } else { 1e-9 }, max_iterations: CHUNK, ..NewtonSettings::default() };
+        let mut converged = false;
+        for _ in 0..MAX_CHUNKS {
+            let report = newton::minimize(p, w, work, &settings, ws)?;
+            iterations += report.iterations;
+            let cert = gap::certify(p, w, work, ws.gradient(), upper)?;
+            if cert.gap() <= RELATIVE_GAP * cert.duration {
+                return Some(ExactOptimum { t_star: cert.duration, lower_bound: cert.lower_bound, iterations });
+            }
+            converged = report.converged;
+            if converged || report.iterations < CHUNK {
+                break;
+            }
+        }
+        // A stalled stage: smaller κ only conditions the Hessian worse.
+        if final_stage || !converged {
+            return None;
+        }
+        scale = (scale / STAGE_FACTOR).max(last);
+    }
+    None
+}
