@@ -303,6 +303,7 @@ impl Optimizer for ConstantSpeed {
             tau,
             energy,
             lower_bound: None,
+            t_star: None,
             iterations: 0,
         })
     }
