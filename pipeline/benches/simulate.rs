@@ -46,7 +46,7 @@ fn bench(c: &mut Criterion) {
             cartesian_error,
             // m_u is still computed every step; the run just does not stop.
             halt_on_violation: false,
-            ..SimConfig::default()
+            ..SimConfig::for_robot(&robot)
         };
         let r = simulate(&robot, &reference, &limits, &config).unwrap();
         assert_eq!(r.steps(), 3001, "{name}");

@@ -464,6 +464,16 @@ pub trait RobotModel: Send + Sync {
         Ok(chol.solve(&(JointVector::from_column_slice(tau) - bias)))
     }
 
+    /// [`Self::forward_dynamics`] into `qdd` (length dof): the form the
+    /// simulator's integrator calls four times per RK4 step. Default: calls
+    /// `forward_dynamics` and copies; a model overrides it to compute in
+    /// place without allocating.
+    fn forward_dynamics_into(&self, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<(), RobotError> {
+        check_joint_slice("qdd", qdd, self.dof())?;
+        qdd.copy_from_slice(self.forward_dynamics(q, qd, tau)?.as_slice());
+        Ok(())
+    }
+
     /// The path coefficients (m, c, g, v) at one sample (q, q', q'') of a
     /// joint path. Default: three RNE passes.
     fn path_dynamics(&self, q: &[f64], dq: &[f64], ddq: &[f64]) -> Result<PathDynamics, RobotError> {

@@ -1,5 +1,6 @@
 //! Integration of the plant q̈ = FD(q, q̇, τ) (the robot's forward dynamics,
-//! all terms) over one sub-step h with τ held constant.
+//! all terms, `RobotModel::forward_dynamics_into`: no allocation per
+//! evaluation) over one sub-step h with τ held constant.
 
 use rpar_sdk::{RobotError, RobotModel};
 use serde::{Deserialize, Serialize};
@@ -45,7 +46,8 @@ impl State {
     pub fn step(&mut self, robot: &dyn RobotModel, scheme: Integrator, tau: &[f64], h: f64) -> Result<(), RobotError> {
         match scheme {
             Integrator::SemiImplicitEuler => {
-                let a = robot.forward_dynamics(&self.q, &self.qd, tau)?;
+                let a = &mut self.k[1];
+                robot.forward_dynamics_into(&self.q, &self.qd, tau, a)?;
                 for j in 0..self.q.len() {
                     self.qd[j] += h * a[j];
                     self.q[j] += h * self.qd[j];
@@ -61,7 +63,7 @@ impl State {
         // k[2s] = dq/dt, k[2s+1] = dq̇/dt of stage s.
         let [k1q, k1v, k2q, k2v, k3q, k3v, k4q, k4v] = &mut self.k;
         k1q.copy_from_slice(&self.qd);
-        k1v.copy_from_slice(robot.forward_dynamics(&self.q, &self.qd, tau)?.as_slice());
+        robot.forward_dynamics_into(&self.q, &self.qd, tau, k1v)?;
         for (stage, c) in [(1usize, 0.5 * h), (2, 0.5 * h), (3, h)] {
             let (pq, pv) = match stage {
                 1 => (&*k1q, &*k1v),
@@ -72,14 +74,13 @@ impl State {
                 self.tq[j] = self.q[j] + c * pq[j];
                 self.tqd[j] = self.qd[j] + c * pv[j];
             }
-            let a = robot.forward_dynamics(&self.tq, &self.tqd, tau)?;
             let (oq, ov) = match stage {
                 1 => (&mut *k2q, &mut *k2v),
                 2 => (&mut *k3q, &mut *k3v),
                 _ => (&mut *k4q, &mut *k4v),
             };
+            robot.forward_dynamics_into(&self.tq, &self.tqd, tau, ov)?;
             oq.copy_from_slice(&self.tqd);
-            ov.copy_from_slice(a.as_slice());
         }
         for j in 0..n {
             self.q[j] += h / 6.0 * (k1q[j] + 2.0 * k2q[j] + 2.0 * k3q[j] + k4q[j]);

@@ -21,6 +21,25 @@ fn bench(c: &mut Criterion) {
     });
     c.bench_function("scorbot_mass_matrix_crba", |b| b.iter(|| r.mass_matrix_array(black_box(&q))));
     c.bench_function("scorbot_forward_dynamics", |b| b.iter(|| r.forward_dynamics(black_box(&q), black_box(&qd), black_box(&qdd))));
+    let mut out = [0.0; 5];
+    c.bench_function("scorbot_forward_dynamics_aba_into", |b| {
+        b.iter(|| r.forward_dynamics_into(black_box(&q), black_box(&qd), black_box(&qdd), &mut out))
+    });
+    // The previous forward dynamics: RNE bias + CRBA + Cholesky.
+    let fc = rpar_robot_serial::rnea::FastChain::new(r.chain());
+    c.bench_function("scorbot_forward_dynamics_crba_cholesky", |b| {
+        b.iter(|| {
+            let mut bias = [0.0; 5];
+            rpar_robot_serial::rnea::rnea(&fc, black_box(&q), black_box(&qd), &[0.0; 5], true, true, &mut bias);
+            for i in 0..5 {
+                bias[i] = qdd[i] - bias[i];
+            }
+            let mut m = [[0.0; rpar_robot_serial::MAX_DOF]; rpar_robot_serial::MAX_DOF];
+            rpar_robot_serial::crba::mass_matrix(&fc, black_box(&q), &mut m);
+            rpar_robot_serial::crba::cholesky_solve(&mut m, 5, &mut bias);
+            bias
+        })
+    });
     let t = r.fk(&q).expect("fk").end_effector;
     let pose = rpar_sdk::Pose::new(rpar_sdk::Frame::Base, rpar_sdk::Frame::EndEffector, t);
     c.bench_function("scorbot_ik_analytic", |b| b.iter(|| r.ik(black_box(&pose), black_box(&q))));

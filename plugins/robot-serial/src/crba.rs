@@ -1,69 +1,75 @@
 //! Composite-rigid-body algorithm for the joint-space mass matrix M(q)
-//! (Featherstone, *Rigid Body Dynamics Algorithms*, §6.2), with spatial
-//! vectors `[ω; v]` and fixed-size 6×6 matrices, plus forward dynamics by
-//! Cholesky of M.
+//! (Featherstone, *Rigid Body Dynamics Algorithms*, §6.2) on the ten-parameter
+//! rigid inertias of [`crate::spatial`], plus a Cholesky solve of M.
+//!
+//! One backward sweep: body i's composite inertia `I^c_i = I_i + Σ Xᵀ I^c X`
+//! of its subtree is complete when the sweep reaches it, so column i is
+//! formed right there — `F = I^c_i S_i`, `M_ii = S_iᵀ F + rotor`, then F
+//! carried to the root (`Xᵀ F`) giving `M_ki = S_kᵀ F` — and only the
+//! subtree inertia travels on to the parent. M is symmetric: each
+//! off-diagonal entry is computed once.
 
 #![allow(clippy::needless_range_loop)] // index-based dense linear algebra reads clearer
 
-use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3, Vector3};
 
 use crate::chain::MAX_DOF;
-use crate::rnea::{FastChain, Kin};
-
-/// Spatial motion transform from parent to body coordinates:
-/// `X = [E 0; −E[p]× E]` with `E = Rᵀ`.
-fn motion_transform(r: &Matrix3<f64>, p: &Vector3<f64>) -> Matrix6<f64> {
-    let e = r.transpose();
-    let mut x = Matrix6::zeros();
-    x.fixed_view_mut::<3, 3>(0, 0).copy_from(&e);
-    x.fixed_view_mut::<3, 3>(3, 3).copy_from(&e);
-    x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-e * p.cross_matrix()));
-    x
-}
-
-/// Spatial inertia about the body origin:
-/// `[I_c − m[c]×[c]×, m[c]×; −m[c]×, m·1]`.
-fn spatial_inertia(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Matrix6<f64> {
-    let cx = c.cross_matrix();
-    let mut s = Matrix6::zeros();
-    s.fixed_view_mut::<3, 3>(0, 0).copy_from(&(ic - cx * cx * m));
-    s.fixed_view_mut::<3, 3>(0, 3).copy_from(&(cx * m));
-    s.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-cx * m));
-    s.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Matrix3::identity() * m));
-    s
-}
+use crate::rnea::{FastChain, FastJoint, joint_transform};
+use crate::spatial::{RigidInertia, force_to_parent};
 
 /// M(q) into the row-major `n × n` buffer `out` (rotor inertia on the diagonal).
 pub fn mass_matrix(fc: &FastChain, q: &[f64], out: &mut [[f64; MAX_DOF]; MAX_DOF]) {
+    // Stack arrays sized to the chain: zeroing MAX_DOF of them costs more
+    // than a small arm's arithmetic.
+    match fc.dof() {
+        0 => {}
+        1 => kernel::<1>(fc, q, out),
+        2 => kernel::<2>(fc, q, out),
+        3 => kernel::<3>(fc, q, out),
+        4 => kernel::<4>(fc, q, out),
+        5 => kernel::<5>(fc, q, out),
+        6 => kernel::<6>(fc, q, out),
+        7 => kernel::<7>(fc, q, out),
+        8 => kernel::<8>(fc, q, out),
+        _ => kernel::<MAX_DOF>(fc, q, out),
+    }
+}
+
+/// `S_iᵀ F` for joint j and the force `[n; f]`.
+#[inline]
+fn project(j: &FastJoint, n: &Vector3<f64>, f: &Vector3<f64>) -> f64 {
+    if j.prismatic { j.axis.dot(f) } else { j.axis.dot(n) }
+}
+
+fn kernel<const D: usize>(fc: &FastChain, q: &[f64], out: &mut [[f64; MAX_DOF]; MAX_DOF]) {
     let n = fc.dof();
-    let kin = Kin::new(fc, q);
-    let mut x = [Matrix6::zeros(); MAX_DOF];
-    let mut ic = [Matrix6::zeros(); MAX_DOF];
-    let mut s = [Vector6::zeros(); MAX_DOF];
-    for i in 0..n {
+    let mut rot = [Matrix3::zeros(); D];
+    let mut pos = [Vector3::zeros(); D];
+    for (i, (j, &qi)) in fc.joints.iter().zip(q).enumerate().take(D) {
+        (rot[i], pos[i]) = joint_transform(j, qi);
+    }
+    let mut from_child = RigidInertia::ZERO;
+    for i in (0..n).rev() {
         let j = &fc.joints[i];
-        x[i] = motion_transform(&kin.rot[i], &kin.pos[i]);
-        ic[i] = spatial_inertia(j.mass, &j.com, &j.inertia);
-        s[i] = if j.prismatic {
-            Vector6::new(0.0, 0.0, 0.0, j.axis.x, j.axis.y, j.axis.z)
+        let ic = RigidInertia { m: j.mass, h: j.com * j.mass, a: j.inertia_origin }.plus(&from_child);
+        // F = I^c S = [A s; s × h] (revolute) or [h × s; m s] (prismatic).
+        let s = &j.axis;
+        let (mut fn_, mut ff) = if j.prismatic {
+            (ic.h.cross(s), s * ic.m)
+        } else if j.axis_is_z {
+            (ic.a.column(2).into_owned(), Vector3::new(-ic.h.y, ic.h.x, 0.0))
         } else {
-            Vector6::new(j.axis.x, j.axis.y, j.axis.z, 0.0, 0.0, 0.0)
+            (ic.a * s, s.cross(&ic.h))
         };
-    }
-    for i in (1..n).rev() {
-        let add = x[i].transpose() * ic[i] * x[i];
-        ic[i - 1] += add;
-    }
-    for i in 0..n {
-        let mut f = ic[i] * s[i];
-        out[i][i] = s[i].dot(&f) + fc.joints[i].rotor;
-        let mut k = i;
-        while k > 0 {
-            f = x[k].transpose() * f;
-            k -= 1;
-            let v = s[k].dot(&f);
-            out[i][k] = v;
-            out[k][i] = v;
+        out[i][i] = project(j, &fn_, &ff) + j.rotor;
+        for k in (1..=i).rev() {
+            (fn_, ff) = force_to_parent(&rot[k], &pos[k], &fn_, &ff);
+            let v = project(&fc.joints[k - 1], &fn_, &ff);
+            out[i][k - 1] = v;
+            out[k - 1][i] = v;
+        }
+        if i > 0 {
+            from_child = ic.to_parent(&rot[i], &pos[i]);
         }
     }
 }
@@ -104,4 +110,60 @@ pub fn cholesky_solve(m: &mut [[f64; MAX_DOF]; MAX_DOF], n: usize, b: &mut [f64]
         b[i] = s / m[i][i];
     }
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rnea::{Kin, rnea_kin};
+
+    /// M column by column from RNE with unit accelerations (q̇ = 0, no
+    /// gravity, no friction): an independent formulation.
+    fn by_rne(fc: &FastChain, q: &[f64]) -> Vec<Vec<f64>> {
+        let n = fc.dof();
+        let kin = Kin::new(fc, q);
+        let zero = vec![0.0; n];
+        (0..n)
+            .map(|c| {
+                let mut e = vec![0.0; n];
+                e[c] = 1.0;
+                let mut col = vec![0.0; n];
+                rnea_kin(fc, &kin, &zero, &e, false, false, &mut col);
+                col
+            })
+            .collect()
+    }
+
+    #[test]
+    fn crba_equals_unit_acceleration_rne_columns() {
+        let mut chain = crate::urdf::parse_urdf(crate::rnea::tests::MIXED, "mixed.urdf", None).expect("urdf");
+        for (i, e) in chain.elements.iter_mut().enumerate() {
+            e.rotor_inertia = 0.01 * (i as f64 + 1.0);
+        }
+        let root = crate::plugin::repo_assets_root();
+        let mut chains = vec![FastChain::new(&chain)];
+        for id in ["scorbot-er7", "ur5"] {
+            chains.push(FastChain::new(crate::load_robot(id, &root).expect("robot").chain()));
+        }
+        let mut seed = 3u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for fc in &chains {
+            let n = fc.dof();
+            for _ in 0..300 {
+                let q: Vec<f64> = (0..n).map(|_| 3.0 * rnd()).collect();
+                let want = by_rne(fc, &q);
+                let mut m = [[0.0; MAX_DOF]; MAX_DOF];
+                mass_matrix(fc, &q, &mut m);
+                let scale = want.iter().flatten().fold(1e-3f64, |a, v| a.max(v.abs()));
+                for r in 0..n {
+                    for c in 0..n {
+                        assert!((m[r][c] - want[c][r]).abs() <= 1e-12 * scale, "M[{r}][{c}] = {} vs RNE {}", m[r][c], want[c][r]);
+                    }
+                }
+            }
+        }
+    }
 }

@@ -21,6 +21,7 @@
 // `!(x > 0.0)` is used on purpose: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod aba;
 pub mod chain;
 pub mod crba;
 pub mod dh;
@@ -38,6 +39,7 @@ pub mod numeric_ik;
 pub mod packages;
 pub mod plugin;
 pub mod rnea;
+pub mod spatial;
 pub mod stl;
 pub mod tf;
 pub mod urdf;

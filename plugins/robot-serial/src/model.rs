@@ -14,7 +14,7 @@ use crate::ik::{FiveDofArm, check_target, solve_dls, solve_five_dof};
 use crate::rnea::FastChain;
 use crate::workspace::WorkspaceFan;
 use crate::wrist::WristMapError;
-use crate::{crba, kinematics, rnea, urdf, wrist};
+use crate::{aba, crba, kinematics, rnea, urdf, wrist};
 
 /// Where a model came from.
 #[derive(Clone, Debug, PartialEq)]
@@ -455,23 +455,28 @@ impl RobotModel for SerialRobot {
         Ok(DMatrix::from_fn(n, n, |i, j| m[i][j]))
     }
 
+    /// Forward dynamics by the articulated-body algorithm ([`crate::aba`]).
     fn forward_dynamics(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Result<JointVector, RobotError> {
+        let mut qdd = [0.0; MAX_DOF];
+        self.forward_dynamics_into(q, qd, tau, &mut qdd[..self.dof()])?;
+        Ok(JointVector::from_column_slice(&qdd[..self.dof()]))
+    }
+
+    /// ABA in place, allocation-free. A chain whose articulated inertia
+    /// vanishes (a massless tip without rotor) is a `SingularMassMatrix`
+    /// naming the joints whose M(q) diagonal is zero.
+    fn forward_dynamics_into(&self, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<(), RobotError> {
         let n = self.dof();
         check_joint_slice("tau", tau, n)?;
-        let zero = [0.0; MAX_DOF];
-        self.check3(q, qd, &zero[..n])?;
-        let mut b = [0.0; MAX_DOF];
-        rnea::rnea(&self.fast, q, qd, &zero[..n], true, true, &mut b[..n]);
-        for i in 0..n {
-            b[i] = tau[i] - b[i];
+        check_joint_slice("qdd", qdd, n)?;
+        check_joint_slice("q", q, n)?;
+        check_joint_slice("qd", qd, n)?;
+        if aba::forward_dynamics(&self.fast, q, qd, tau, qdd) {
+            return Ok(());
         }
         let mut m = [[0.0; MAX_DOF]; MAX_DOF];
         crba::mass_matrix(&self.fast, q, &mut m);
-        let joints = rpar_sdk::error::massless_joints(n, |i, j| m[i][j]);
-        if !crba::cholesky_solve(&mut m, n, &mut b[..n]) {
-            return Err(RobotError::SingularMassMatrix { joints });
-        }
-        Ok(JointVector::from_column_slice(&b[..n]))
+        Err(RobotError::SingularMassMatrix { joints: rpar_sdk::error::massless_joints(n, |i, j| m[i][j]) })
     }
 
     fn path_dynamics(&self, q: &[f64], dq: &[f64], ddq: &[f64]) -> Result<PathDynamics, RobotError> {

@@ -37,6 +37,11 @@ pub struct FastJoint {
     pub com: Vector3<f64>,
     /// Inertia about the COM, body axes (kg·m²).
     pub inertia: Matrix3<f64>,
+    /// Inertia about the body origin, `I_c − m[c]×[c]×` (the spatial
+    /// inertia's upper-left block, for the mass matrix and forward dynamics).
+    pub inertia_origin: Matrix3<f64>,
+    /// `m[c]×`, the spatial inertia's upper-right block.
+    pub first_moment_cross: Matrix3<f64>,
     /// Reflected rotor inertia (kg·m²).
     pub rotor: f64,
     /// Friction.
@@ -68,6 +73,8 @@ impl FastChain {
                 mass: e.inertia.mass,
                 com: e.inertia.com,
                 inertia: e.inertia.inertia,
+                inertia_origin: e.inertia.inertia - e.inertia.com.cross_matrix() * e.inertia.com.cross_matrix() * e.inertia.mass,
+                first_moment_cross: e.inertia.com.cross_matrix() * e.inertia.mass,
                 rotor: e.rotor_inertia,
                 friction: e.friction,
             })
@@ -104,7 +111,7 @@ fn axis_rotation(k: &Vector3<f64>, t: f64) -> Matrix3<f64> {
 
 /// `(R_i, p_i)` of joint `j` at the joint value `qi`.
 #[inline(always)]
-fn joint_transform(j: &FastJoint, qi: f64) -> (Matrix3<f64>, Vector3<f64>) {
+pub(crate) fn joint_transform(j: &FastJoint, qi: f64) -> (Matrix3<f64>, Vector3<f64>) {
     let v = qi + j.offset;
     if j.prismatic {
         (j.rot_o, j.pos_o + j.rot_o * (j.axis * v))
@@ -336,12 +343,12 @@ fn path_coefficients_kernel<const D: usize>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// A chain with a prismatic joint, skewed revolute axes, offset COMs,
     /// friction and rotors: every branch of the fused kernel.
-    const MIXED: &str = r#"<?xml version="1.0"?>
+    pub(crate) const MIXED: &str = r#"<?xml version="1.0"?>
 <robot name="mixed">
   <link name="base"/>
   <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>

@@ -1,0 +1,234 @@
+//! Forward dynamics by the articulated-body algorithm (Featherstone, *Rigid
+//! Body Dynamics Algorithms*, §7.3, Table 7.1), O(n) and allocation-free.
+//!
+//! Spatial vectors in body coordinates, motion `[ω; v]`, force `[n; f]`, as
+//! in [`crate::crba`], with the 3×3-block transforms of [`crate::spatial`]
+//! (never a 6×6 matrix). The joint model is
+//! the one of [`crate::rnea`]: `τ_i = Sᵢᵀ f_i + I_m,i q̈_i + F_v q̇ + F_c sgn(q̇)`;
+//! the rotor (armature) inertia adds to `D_i`, friction is subtracted from
+//! `u_i` (Coulomb only above [`REST_SPEED`]). Gravity enters as the base
+//! acceleration `[0; −g]`.
+
+#![allow(clippy::needless_range_loop)] // body index i ties the per-body arrays together
+
+use nalgebra::{Matrix3, Vector3};
+use rpar_sdk::robot::sgn;
+
+use crate::chain::MAX_DOF;
+use crate::rnea::{FastChain, joint_transform};
+use crate::spatial::{Inertia6, cross_force, cross_motion, force_to_parent};
+
+/// Below this joint speed (rad/s or m/s) a velocity is round-off of zero
+/// and Coulomb friction does not act.
+///
+/// Why: holding still with gravity feed-forward, τ = G(q) cancels in ABA
+/// only to round-off (q̈ ≈ 1e-31, where CRBA's `τ − bias` happened to be
+/// exactly 0). An integrator then carries q̇ ≈ 1e-34, `sgn` turns it into
+/// the full Coulomb torque, and the explicit step makes the joint chatter
+/// (0.24 mm of drift in 0.1 s on the Scorbot). 1e-12 is far below any
+/// speed a controller distinguishes and far above that round-off.
+pub const REST_SPEED: f64 = 1e-12;
+
+/// `sgn` with the band |v| ≤ [`REST_SPEED`] counted as at rest.
+#[inline]
+fn sgn_at_rest(v: f64) -> f64 {
+    if v.abs() <= REST_SPEED { 0.0 } else { sgn(v) }
+}
+
+/// q̈ = FD(q, q̇, τ) with gravity, rotor inertia and friction (the terms of
+/// [`crate::rnea::rnea`] with `gravity = friction = true`) into `qdd`.
+/// Returns `false` (and leaves `qdd` unspecified) if an articulated inertia
+/// `D_i` is not positive: the chain has a massless tip.
+pub fn forward_dynamics(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> bool {
+    // Per-body arrays sized to the chain (the stack buffers are zeroed on
+    // every call: MAX_DOF of them cost more than the arithmetic of a 5-axis arm).
+    match fc.dof() {
+        0 => true,
+        1 => kernel::<1>(fc, q, qd, tau, qdd),
+        2 => kernel::<2>(fc, q, qd, tau, qdd),
+        3 => kernel::<3>(fc, q, qd, tau, qdd),
+        4 => kernel::<4>(fc, q, qd, tau, qdd),
+        5 => kernel::<5>(fc, q, qd, tau, qdd),
+        6 => kernel::<6>(fc, q, qd, tau, qdd),
+        7 => kernel::<7>(fc, q, qd, tau, qdd),
+        8 => kernel::<8>(fc, q, qd, tau, qdd),
+        _ => kernel::<MAX_DOF>(fc, q, qd, tau, qdd),
+    }
+}
+
+/// [`forward_dynamics`] with arrays of `D ≥ dof` bodies.
+fn kernel<const D: usize>(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> bool {
+    let n = fc.dof();
+    let z = Vector3::zeros();
+    let mut rot = [Matrix3::zeros(); D];
+    let mut pos = [z; D];
+    for (i, (j, &qi)) in fc.joints.iter().zip(q).enumerate().take(D) {
+        (rot[i], pos[i]) = joint_transform(j, qi);
+    }
+    let mut vw = [z; D];
+    let mut vl = [z; D];
+    let mut cw = [z; D];
+    let mut cl = [z; D];
+    let mut pn = [z; D];
+    let mut pf = [z; D];
+    // Pass 1 (root to tip): velocities, velocity-product accelerations, bias forces.
+    let (mut pw, mut pl) = (z, z);
+    for i in 0..n {
+        let j = &fc.joints[i];
+        let (r, p) = (&rot[i], &pos[i]);
+        // X v_parent = [E ω; E (v − p × ω)].
+        let mut w = r.tr_mul(&pw);
+        let mut v = r.tr_mul(&(pl - p.cross(&pw)));
+        let (sw, sl) = if j.prismatic { (z, j.axis * qd[i]) } else { (j.axis * qd[i], z) };
+        w += sw;
+        v += sl;
+        (cw[i], cl[i]) = cross_motion(&w, &v, &sw, &sl);
+        // The rigid body's momentum h = I v = [A ω + m c × v; m (v − c × ω)]
+        // (A = I about the origin, a constant of the chain).
+        let mc = j.com * j.mass;
+        let hn = j.inertia_origin * w + mc.cross(&v);
+        let hf = v * j.mass - mc.cross(&w);
+        (pn[i], pf[i]) = cross_force(&w, &v, &hn, &hf);
+        (vw[i], vl[i]) = (w, v);
+        (pw, pl) = (w, v);
+    }
+    // Pass 2 (tip to root): articulated inertias and bias forces.
+    let mut uw = [z; D];
+    let mut ul = [z; D];
+    let mut d = [0.0; D];
+    let mut u = [0.0; D];
+    // The child's articulated inertia seen from body i (no array of them:
+    // each is used once, by its parent).
+    let mut from_child = Inertia6::ZERO;
+    for i in (0..n).rev() {
+        let j = &fc.joints[i];
+        let s = &j.axis;
+        let ii = Inertia6 { a: j.inertia_origin + from_child.a, b: j.first_moment_cross + from_child.b, c: from_child.c + Matrix3::from_diagonal_element(j.mass) };
+        // U = I^A S, D = Sᵀ U + rotor, u = τ − friction − Sᵀ p^A.
+        let (uwi, uli, sp, dj) = if j.prismatic {
+            let (uwi, uli) = (ii.b * s, ii.c * s);
+            (uwi, uli, s.dot(&pf[i]), s.dot(&uli))
+        } else if j.axis_is_z {
+            // S = [ẑ; 0]: U is the third column of [A; Bᵀ], D = A₃₃.
+            (ii.a.column(2).into_owned(), ii.b.row(2).transpose(), pn[i].z, ii.a[(2, 2)])
+        } else {
+            let uwi = ii.a * s;
+            (uwi, ii.b.tr_mul(s), s.dot(&pn[i]), s.dot(&uwi))
+        };
+        let di = dj + j.rotor;
+        if !(di > 0.0 && di.is_finite()) {
+            return false;
+        }
+        let friction = j.friction.viscous * qd[i] + j.friction.coulomb * sgn_at_rest(qd[i]);
+        let ui = tau[i] - friction - sp;
+        (uw[i], ul[i], d[i], u[i]) = (uwi, uli, di, ui);
+        if i == 0 {
+            continue;
+        }
+        // I^a = I^A − U Uᵀ / D;  p^a = p^A + I^a c + U u / D.
+        let inv = 1.0 / di;
+        let ia_art = Inertia6 { a: ii.a - uwi * uwi.transpose() * inv, b: ii.b - uwi * uli.transpose() * inv, c: ii.c - uli * uli.transpose() * inv };
+        let (icn, icf) = ia_art.mul(&cw[i], &cl[i]);
+        let k = ui * inv;
+        let an = pn[i] + icn + uwi * k;
+        let af = pf[i] + icf + uli * k;
+        // Into the parent: Xᵀ I X and Xᵀ f = [R n + p × (R f); R f].
+        let (r, p) = (&rot[i], &pos[i]);
+        from_child = ia_art.to_parent(r, p);
+        let (tn, tf) = force_to_parent(r, p, &an, &af);
+        pn[i - 1] += tn;
+        pf[i - 1] += tf;
+    }
+    // Pass 3 (root to tip): accelerations. The base accelerates at −g.
+    let (mut aw, mut al) = (z, -fc.gravity_j0);
+    for i in 0..n {
+        let j = &fc.joints[i];
+        let (r, p) = (&rot[i], &pos[i]);
+        let w = r.tr_mul(&aw) + cw[i];
+        let v = r.tr_mul(&(al - p.cross(&aw))) + cl[i];
+        let qddi = (u[i] - uw[i].dot(&w) - ul[i].dot(&v)) / d[i];
+        qdd[i] = qddi;
+        if j.prismatic {
+            (aw, al) = (w, v + j.axis * qddi);
+        } else {
+            (aw, al) = (w + j.axis * qddi, v);
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::crba::{cholesky_solve, mass_matrix};
+    use crate::rnea::rnea;
+
+    /// CRBA + Cholesky: the reference.
+    fn reference(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64]) -> Vec<f64> {
+        let n = fc.dof();
+        let zero = vec![0.0; n];
+        let mut b = vec![0.0; n];
+        rnea(fc, q, qd, &zero, true, true, &mut b);
+        for i in 0..n {
+            b[i] = tau[i] - b[i];
+        }
+        let mut m = [[0.0; MAX_DOF]; MAX_DOF];
+        mass_matrix(fc, q, &mut m);
+        assert!(cholesky_solve(&mut m, n, &mut b));
+        b
+    }
+
+    fn rng(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    fn agree(fc: &FastChain, seed: u64, samples: usize) {
+        let n = fc.dof();
+        let mut rnd = rng(seed);
+        for _ in 0..samples {
+            let q: Vec<f64> = (0..n).map(|_| 3.0 * rnd()).collect();
+            let qd: Vec<f64> = (0..n).map(|_| 2.0 * rnd()).collect();
+            let tau: Vec<f64> = (0..n).map(|_| 20.0 * rnd()).collect();
+            let want = reference(fc, &q, &qd, &tau);
+            let mut got = vec![0.0; n];
+            assert!(forward_dynamics(fc, &q, &qd, &tau, &mut got));
+            let scale = want.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            for (a, b) in want.iter().zip(&got) {
+                assert!((a - b).abs() <= 1e-10 * scale, "CRBA {want:?} vs ABA {got:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn aba_equals_crba_and_cholesky_on_a_mixed_chain() {
+        // Prismatic joint, skewed axes, offset COMs, friction, rotors.
+        let mut chain = crate::urdf::parse_urdf(crate::rnea::tests::MIXED, "mixed.urdf", None).expect("urdf");
+        for (i, e) in chain.elements.iter_mut().enumerate() {
+            e.rotor_inertia = 0.01 * (i as f64 + 1.0);
+        }
+        agree(&FastChain::new(&chain), 11, 500);
+    }
+
+    #[test]
+    fn aba_equals_crba_and_cholesky_on_the_shipped_robots() {
+        let root = crate::plugin::repo_assets_root();
+        for id in ["scorbot-er7", "ur5"] {
+            let robot = crate::load_robot(id, &root).expect("robot");
+            agree(&FastChain::new(robot.chain()), 5, 500);
+        }
+    }
+
+    #[test]
+    fn a_massless_tip_is_refused_not_divided_by() {
+        let mut chain = crate::urdf::parse_urdf(crate::rnea::tests::MIXED, "mixed.urdf", None).expect("urdf");
+        let last = chain.elements.len() - 1;
+        chain.elements[last].inertia.mass = 0.0;
+        chain.elements[last].inertia.inertia = Matrix3::zeros();
+        let fc = FastChain::new(&chain);
+        let mut out = [0.0; 4];
+        assert!(!forward_dynamics(&fc, &[0.1; 4], &[0.0; 4], &[0.0; 4], &mut out));
+    }
+}

@@ -1,0 +1,134 @@
+//! Spatial algebra in 3×3 blocks (Featherstone, *Rigid Body Dynamics
+//! Algorithms*, ch. 2) for the mass matrix and the forward dynamics.
+//!
+//! Motion vectors `[ω; v]`, force vectors `[n; f]`, in body coordinates. The
+//! transform parent → body is `X = [E 0; −E[p]× E]` with `E = Rᵀ` (R: body
+//! axes in the parent, p: body origin in the parent, as [`crate::rnea::Kin`]).
+//! It is never formed as a 6×6 matrix: a force goes to the parent as
+//! `Xᵀ f = [R n + p × (R f); R f]`, and a symmetric spatial inertia
+//! `I = [A B; Bᵀ C]` as the congruence `Xᵀ I X`: rotate the blocks into the
+//! parent axes (A' = R A Rᵀ, likewise B', C'), then shift by `P = [p]×`:
+//!
+//! ```text
+//! A'' = A' + P B'ᵀ − B' P − P C' P,   B'' = B' + P C',   C'' = C'
+//! ```
+
+use nalgebra::{Matrix3, Vector3};
+
+/// A symmetric spatial inertia `[A B; Bᵀ C]` (A, C symmetric).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inertia6 {
+    /// Upper-left block (rotational inertia about the origin).
+    pub a: Matrix3<f64>,
+    /// Upper-right block (`m[c]×` for a rigid body).
+    pub b: Matrix3<f64>,
+    /// Lower-right block (`m·1` for a rigid body).
+    pub c: Matrix3<f64>,
+}
+
+impl Inertia6 {
+    /// The zero inertia.
+    pub const ZERO: Self = Self { a: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), b: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), c: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) };
+
+    /// `I·[ω; v]`.
+    pub fn mul(&self, w: &Vector3<f64>, v: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        (self.a * w + self.b * v, self.b.tr_mul(w) + self.c * v)
+    }
+
+    /// `Xᵀ I X` for the transform of (R, p): this inertia seen from the parent.
+    pub fn to_parent(&self, r: &Matrix3<f64>, p: &Vector3<f64>) -> Self {
+        let a1 = rotate_symmetric(r, &self.a);
+        let b1 = r * self.b * r.transpose();
+        let c1 = rotate_symmetric(r, &self.c);
+        // P M as three cross products (P = [p]× is skew: P Mᵀ... see the module doc).
+        let pb = skew_mul(p, &b1.transpose());
+        let pc = skew_mul(p, &c1);
+        // −P C' P = (P (P C')ᵀ)ᵀ, symmetric.
+        let pcp = skew_mul(p, &pc.transpose()).transpose();
+        Self { a: a1 + pb + pb.transpose() + pcp, b: b1 + pc, c: c1 }
+    }
+}
+
+/// A rigid body's spatial inertia about a body origin, by its ten
+/// parameters: mass m, first moment h = m c, rotational inertia A about the
+/// origin (`[A [h]×; [h]×ᵀ m·1]`). A composite of rigid bodies is rigid,
+/// so the mass matrix's subtree inertias stay in this form, whose transform
+/// to the parent is much cheaper than the general congruence:
+///
+/// ```text
+/// m'' = m,   h'' = h' + m p,   A'' = A' − (h' pᵀ + p h'ᵀ) + 2 (p·h') 1 − m (p pᵀ − |p|² 1)
+/// ```
+///
+/// with `h' = R h`, `A' = R A Rᵀ` (from `[a]×[b]× = b aᵀ − (a·b) 1`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RigidInertia {
+    /// Mass (kg).
+    pub m: f64,
+    /// First moment m·c (kg·m).
+    pub h: Vector3<f64>,
+    /// Rotational inertia about the origin (kg·m²).
+    pub a: Matrix3<f64>,
+}
+
+impl RigidInertia {
+    /// No mass.
+    pub const ZERO: Self = Self { m: 0.0, h: Vector3::new(0.0, 0.0, 0.0), a: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) };
+
+    /// The sum of two inertias about the same origin.
+    #[inline]
+    pub fn plus(&self, o: &Self) -> Self {
+        Self { m: self.m + o.m, h: self.h + o.h, a: self.a + o.a }
+    }
+
+    /// `I·[ω; v] = [A ω + h × v; m v − h × ω]`.
+    #[inline]
+    pub fn mul(&self, w: &Vector3<f64>, v: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        (self.a * w + self.h.cross(v), v * self.m - self.h.cross(w))
+    }
+
+    /// `Xᵀ I X` for the transform of (R, p).
+    #[inline]
+    pub fn to_parent(&self, r: &Matrix3<f64>, p: &Vector3<f64>) -> Self {
+        let h1 = r * self.h;
+        let ph = p * h1.transpose();
+        let pp = p * p.transpose();
+        let diag = 2.0 * p.dot(&h1) + self.m * p.norm_squared();
+        let a = rotate_symmetric(r, &self.a) - ph - ph.transpose() - pp * self.m + Matrix3::from_diagonal_element(diag);
+        Self { m: self.m, h: h1 + p * self.m, a }
+    }
+}
+
+/// `[p]× M`, column by column.
+#[inline]
+fn skew_mul(p: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::from_columns(&[p.cross(&m.column(0)), p.cross(&m.column(1)), p.cross(&m.column(2))])
+}
+
+/// `R S Rᵀ` for a symmetric S: six entries computed, three mirrored.
+#[inline]
+fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
+    let t = r * s;
+    let e = |i: usize, j: usize| t[(i, 0)] * r[(j, 0)] + t[(i, 1)] * r[(j, 1)] + t[(i, 2)] * r[(j, 2)];
+    let (m00, m01, m02, m11, m12, m22) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Matrix3::new(m00, m01, m02, m01, m11, m12, m02, m12, m22)
+}
+
+/// Spatial motion cross product `v ×m m` for `v = [ω; vl]`, `m = [mw; ml]`.
+#[inline]
+pub fn cross_motion(w: &Vector3<f64>, vl: &Vector3<f64>, mw: &Vector3<f64>, ml: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    (w.cross(mw), w.cross(ml) + vl.cross(mw))
+}
+
+/// Spatial force cross product `v ×f f` for `v = [ω; vl]`, `f = [n; fl]`.
+#[inline]
+pub fn cross_force(w: &Vector3<f64>, vl: &Vector3<f64>, n: &Vector3<f64>, fl: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    (w.cross(n) + vl.cross(fl), w.cross(fl))
+}
+
+/// `Xᵀ f` for the transform of (R, p): a force `[n; f]` on the body, seen
+/// from the parent: `[R n + p × (R f); R f]`.
+#[inline]
+pub fn force_to_parent(r: &Matrix3<f64>, p: &Vector3<f64>, n: &Vector3<f64>, f: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let rf = r * f;
+    (r * n + p.cross(&rf), rf)
+}
