@@ -3,7 +3,8 @@
 //!
 //! Spatial vectors in body coordinates, motion `[ω; v]`, force `[n; f]`, as
 //! in [`crate::crba`], with the 3×3-block transforms of [`crate::spatial`]
-//! (never a 6×6 matrix). The joint model is
+//! (never a 6×6 matrix; articulated inertias as a rigid composite minus
+//! rank-one terms, see pass 2). The joint model is
 //! the one of [`crate::rnea`]: `τ_i = Sᵢᵀ f_i + I_m,i q̈_i + F_v q̇ + F_c sgn(q̇)`;
 //! the rotor (armature) inertia adds to `D_i`, friction is subtracted from
 //! `u_i` (Coulomb only above [`REST_SPEED`]). Gravity enters as the base
@@ -16,7 +17,7 @@ use rpar_sdk::robot::sgn;
 
 use crate::chain::MAX_DOF;
 use crate::rnea::{FastChain, joint_transform};
-use crate::spatial::{Inertia6, cross_force, cross_motion, force_to_parent};
+use crate::spatial::{RigidInertia, body_inertia, cross_force, cross_motion, force_to_parent, project, rigid_times_axis};
 
 /// Below this joint speed (rad/s or m/s) a velocity is round-off of zero
 /// and Coulomb friction does not act.
@@ -65,8 +66,6 @@ fn kernel<const D: usize>(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qd
     for (i, (j, &qi)) in fc.joints.iter().zip(q).enumerate().take(D) {
         (rot[i], pos[i]) = joint_transform(j, qi);
     }
-    let mut vw = [z; D];
-    let mut vl = [z; D];
     let mut cw = [z; D];
     let mut cl = [z; D];
     let mut pn = [z; D];
@@ -83,58 +82,59 @@ fn kernel<const D: usize>(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qd
         w += sw;
         v += sl;
         (cw[i], cl[i]) = cross_motion(&w, &v, &sw, &sl);
-        // The rigid body's momentum h = I v = [A ω + m c × v; m (v − c × ω)]
-        // (A = I about the origin, a constant of the chain).
-        let mc = j.com * j.mass;
-        let hn = j.inertia_origin * w + mc.cross(&v);
-        let hf = v * j.mass - mc.cross(&w);
+        let (hn, hf) = body_inertia(j).mul(&w, &v);
         (pn[i], pf[i]) = cross_force(&w, &v, &hn, &hf);
-        (vw[i], vl[i]) = (w, v);
         (pw, pl) = (w, v);
     }
-    // Pass 2 (tip to root): articulated inertias and bias forces.
+    // Pass 2 (tip to root). The articulated inertia of body i is kept as the
+    // rigid composite of its subtree minus one rank-one term U Uᵀ/D per
+    // joint below it, `I^A_i = I^c_i − Σ_{m>i} Y_m Y_mᵀ/D_m` (Y_m = U_m
+    // carried to body i): the same matrix as the 6×6 recursion, but moving
+    // it to the parent costs one rigid transform and one force transform per
+    // term instead of a 6×6 congruence.
     let mut uw = [z; D];
     let mut ul = [z; D];
     let mut d = [0.0; D];
     let mut u = [0.0; D];
-    // The child's articulated inertia seen from body i (no array of them:
-    // each is used once, by its parent).
-    let mut from_child = Inertia6::ZERO;
+    let (mut yn, mut yf, mut inv_d) = ([z; D], [z; D], [0.0; D]);
+    let mut composite = RigidInertia::ZERO;
     for i in (0..n).rev() {
         let j = &fc.joints[i];
-        let s = &j.axis;
-        let ii = Inertia6 { a: j.inertia_origin + from_child.a, b: j.first_moment_cross + from_child.b, c: from_child.c + Matrix3::from_diagonal_element(j.mass) };
+        composite = body_inertia(j).plus(&composite);
         // U = I^A S, D = Sᵀ U + rotor, u = τ − friction − Sᵀ p^A.
-        let (uwi, uli, sp, dj) = if j.prismatic {
-            let (uwi, uli) = (ii.b * s, ii.c * s);
-            (uwi, uli, s.dot(&pf[i]), s.dot(&uli))
-        } else if j.axis_is_z {
-            // S = [ẑ; 0]: U is the third column of [A; Bᵀ], D = A₃₃.
-            (ii.a.column(2).into_owned(), ii.b.row(2).transpose(), pn[i].z, ii.a[(2, 2)])
-        } else {
-            let uwi = ii.a * s;
-            (uwi, ii.b.tr_mul(s), s.dot(&pn[i]), s.dot(&uwi))
-        };
-        let di = dj + j.rotor;
+        let (mut uwi, mut uli) = rigid_times_axis(&composite, j);
+        for m in i + 1..n {
+            let k = project(j, &yn[m], &yf[m]) * inv_d[m];
+            uwi -= yn[m] * k;
+            uli -= yf[m] * k;
+        }
+        let di = project(j, &uwi, &uli) + j.rotor;
         if !(di > 0.0 && di.is_finite()) {
             return false;
         }
         let friction = j.friction.viscous * qd[i] + j.friction.coulomb * sgn_at_rest(qd[i]);
-        let ui = tau[i] - friction - sp;
+        let ui = tau[i] - friction - project(j, &pn[i], &pf[i]);
         (uw[i], ul[i], d[i], u[i]) = (uwi, uli, di, ui);
         if i == 0 {
             continue;
         }
-        // I^a = I^A − U Uᵀ / D;  p^a = p^A + I^a c + U u / D.
-        let inv = 1.0 / di;
-        let ia_art = Inertia6 { a: ii.a - uwi * uwi.transpose() * inv, b: ii.b - uwi * uli.transpose() * inv, c: ii.c - uli * uli.transpose() * inv };
-        let (icn, icf) = ia_art.mul(&cw[i], &cl[i]);
-        let k = ui * inv;
+        // I^a = I^A − U Uᵀ/D (the term m = i joins);  p^a = p^A + I^a c + U u/D.
+        (yn[i], yf[i], inv_d[i]) = (uwi, uli, 1.0 / di);
+        let (mut icn, mut icf) = composite.mul(&cw[i], &cl[i]);
+        for m in i..n {
+            let k = (yn[m].dot(&cw[i]) + yf[m].dot(&cl[i])) * inv_d[m];
+            icn -= yn[m] * k;
+            icf -= yf[m] * k;
+        }
+        let k = ui * inv_d[i];
         let an = pn[i] + icn + uwi * k;
         let af = pf[i] + icf + uli * k;
-        // Into the parent: Xᵀ I X and Xᵀ f = [R n + p × (R f); R f].
+        // Into the parent.
         let (r, p) = (&rot[i], &pos[i]);
-        from_child = ia_art.to_parent(r, p);
+        composite = composite.to_parent(r, p);
+        for m in i..n {
+            (yn[m], yf[m]) = force_to_parent(r, p, &yn[m], &yf[m]);
+        }
         let (tn, tf) = force_to_parent(r, p, &an, &af);
         pn[i - 1] += tn;
         pf[i - 1] += tf;

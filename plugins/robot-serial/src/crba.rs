@@ -14,8 +14,8 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::chain::MAX_DOF;
-use crate::rnea::{FastChain, FastJoint, joint_transform};
-use crate::spatial::{RigidInertia, force_to_parent};
+use crate::rnea::{FastChain, joint_transform};
+use crate::spatial::{RigidInertia, body_inertia, force_to_parent, project, rigid_times_axis};
 
 /// M(q) into the row-major `n × n` buffer `out` (rotor inertia on the diagonal).
 pub fn mass_matrix(fc: &FastChain, q: &[f64], out: &mut [[f64; MAX_DOF]; MAX_DOF]) {
@@ -35,12 +35,6 @@ pub fn mass_matrix(fc: &FastChain, q: &[f64], out: &mut [[f64; MAX_DOF]; MAX_DOF
     }
 }
 
-/// `S_iᵀ F` for joint j and the force `[n; f]`.
-#[inline]
-fn project(j: &FastJoint, n: &Vector3<f64>, f: &Vector3<f64>) -> f64 {
-    if j.prismatic { j.axis.dot(f) } else { j.axis.dot(n) }
-}
-
 fn kernel<const D: usize>(fc: &FastChain, q: &[f64], out: &mut [[f64; MAX_DOF]; MAX_DOF]) {
     let n = fc.dof();
     let mut rot = [Matrix3::zeros(); D];
@@ -51,16 +45,8 @@ fn kernel<const D: usize>(fc: &FastChain, q: &[f64], out: &mut [[f64; MAX_DOF]; 
     let mut from_child = RigidInertia::ZERO;
     for i in (0..n).rev() {
         let j = &fc.joints[i];
-        let ic = RigidInertia { m: j.mass, h: j.com * j.mass, a: j.inertia_origin }.plus(&from_child);
-        // F = I^c S = [A s; s × h] (revolute) or [h × s; m s] (prismatic).
-        let s = &j.axis;
-        let (mut fn_, mut ff) = if j.prismatic {
-            (ic.h.cross(s), s * ic.m)
-        } else if j.axis_is_z {
-            (ic.a.column(2).into_owned(), Vector3::new(-ic.h.y, ic.h.x, 0.0))
-        } else {
-            (ic.a * s, s.cross(&ic.h))
-        };
+        let ic = body_inertia(j).plus(&from_child);
+        let (mut fn_, mut ff) = rigid_times_axis(&ic, j);
         out[i][i] = project(j, &fn_, &ff) + j.rotor;
         for k in (1..=i).rev() {
             (fn_, ff) = force_to_parent(&rot[k], &pos[k], &fn_, &ff);

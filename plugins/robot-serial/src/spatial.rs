@@ -5,49 +5,12 @@
 //! transform parent → body is `X = [E 0; −E[p]× E]` with `E = Rᵀ` (R: body
 //! axes in the parent, p: body origin in the parent, as [`crate::rnea::Kin`]).
 //! It is never formed as a 6×6 matrix: a force goes to the parent as
-//! `Xᵀ f = [R n + p × (R f); R f]`, and a symmetric spatial inertia
-//! `I = [A B; Bᵀ C]` as the congruence `Xᵀ I X`: rotate the blocks into the
-//! parent axes (A' = R A Rᵀ, likewise B', C'), then shift by `P = [p]×`:
-//!
-//! ```text
-//! A'' = A' + P B'ᵀ − B' P − P C' P,   B'' = B' + P C',   C'' = C'
-//! ```
+//! `Xᵀ f = [R n + p × (R f); R f]`, a rigid inertia as its ten parameters
+//! ([`RigidInertia::to_parent`]).
 
 use nalgebra::{Matrix3, Vector3};
 
-/// A symmetric spatial inertia `[A B; Bᵀ C]` (A, C symmetric).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Inertia6 {
-    /// Upper-left block (rotational inertia about the origin).
-    pub a: Matrix3<f64>,
-    /// Upper-right block (`m[c]×` for a rigid body).
-    pub b: Matrix3<f64>,
-    /// Lower-right block (`m·1` for a rigid body).
-    pub c: Matrix3<f64>,
-}
-
-impl Inertia6 {
-    /// The zero inertia.
-    pub const ZERO: Self = Self { a: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), b: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), c: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0) };
-
-    /// `I·[ω; v]`.
-    pub fn mul(&self, w: &Vector3<f64>, v: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-        (self.a * w + self.b * v, self.b.tr_mul(w) + self.c * v)
-    }
-
-    /// `Xᵀ I X` for the transform of (R, p): this inertia seen from the parent.
-    pub fn to_parent(&self, r: &Matrix3<f64>, p: &Vector3<f64>) -> Self {
-        let a1 = rotate_symmetric(r, &self.a);
-        let b1 = r * self.b * r.transpose();
-        let c1 = rotate_symmetric(r, &self.c);
-        // P M as three cross products (P = [p]× is skew: P Mᵀ... see the module doc).
-        let pb = skew_mul(p, &b1.transpose());
-        let pc = skew_mul(p, &c1);
-        // −P C' P = (P (P C')ᵀ)ᵀ, symmetric.
-        let pcp = skew_mul(p, &pc.transpose()).transpose();
-        Self { a: a1 + pb + pb.transpose() + pcp, b: b1 + pc, c: c1 }
-    }
-}
+use crate::rnea::FastJoint;
 
 /// A rigid body's spatial inertia about a body origin, by its ten
 /// parameters: mass m, first moment h = m c, rotational inertia A about the
@@ -98,12 +61,6 @@ impl RigidInertia {
     }
 }
 
-/// `[p]× M`, column by column.
-#[inline]
-fn skew_mul(p: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
-    Matrix3::from_columns(&[p.cross(&m.column(0)), p.cross(&m.column(1)), p.cross(&m.column(2))])
-}
-
 /// `R S Rᵀ` for a symmetric S: six entries computed, three mirrored.
 #[inline]
 fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
@@ -131,4 +88,29 @@ pub fn cross_force(w: &Vector3<f64>, vl: &Vector3<f64>, n: &Vector3<f64>, fl: &V
 pub fn force_to_parent(r: &Matrix3<f64>, p: &Vector3<f64>, n: &Vector3<f64>, f: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let rf = r * f;
     (r * n + p.cross(&rf), rf)
+}
+
+/// `S_jᵀ F`: the joint's share of the force `[n; f]` (n·axis revolute, f·axis prismatic).
+#[inline]
+pub fn project(j: &FastJoint, n: &Vector3<f64>, f: &Vector3<f64>) -> f64 {
+    if j.prismatic { j.axis.dot(f) } else { j.axis.dot(n) }
+}
+
+/// `I S_j` for a rigid inertia: `[A s; s × h]` (revolute) or `[h × s; m s]` (prismatic).
+#[inline]
+pub fn rigid_times_axis(ic: &RigidInertia, j: &FastJoint) -> (Vector3<f64>, Vector3<f64>) {
+    let s = &j.axis;
+    if j.prismatic {
+        (ic.h.cross(s), s * ic.m)
+    } else if j.axis_is_z {
+        (ic.a.column(2).into_owned(), Vector3::new(-ic.h.y, ic.h.x, 0.0))
+    } else {
+        (ic.a * s, s.cross(&ic.h))
+    }
+}
+
+/// A joint body's own rigid inertia about its origin.
+#[inline]
+pub fn body_inertia(j: &FastJoint) -> RigidInertia {
+    RigidInertia { m: j.mass, h: j.com * j.mass, a: j.inertia_origin }
 }
