@@ -10,6 +10,7 @@ use std::time::Instant;
 use nalgebra::{Isometry3, Point2, Point3};
 use opencv::core::{Mat, MatTraitConst, Rect};
 
+use crate::camera::CameraModel;
 use crate::cube::{CubeModel, local_square};
 use crate::detect::{Detection, Detector};
 use crate::error::{MarkerCubeError, Result};
@@ -76,6 +77,10 @@ pub struct CubePoseEstimator {
     rig: StereoRig,
     cube: CubeModel,
     detector: Detector,
+    /// A second detector (same dictionary and parameters, `refine` copied
+    /// from the first before each use) for the right image's thread: OpenCV's
+    /// dictionary handle can be moved to a thread but not shared.
+    right_detector: Detector,
     /// Options.
     pub options: EstimatorOptions,
     last: Option<Isometry3<f64>>,
@@ -85,7 +90,8 @@ impl CubePoseEstimator {
     /// An estimator for `cube` seen by `rig`.
     pub fn new(rig: StereoRig, cube: CubeModel) -> Result<Self> {
         let detector = Detector::new(&cube.dictionary)?;
-        Ok(Self { rig, cube, detector, options: EstimatorOptions::default(), last: None })
+        let right_detector = Detector::new(&cube.dictionary)?;
+        Ok(Self { rig, cube, detector, right_detector, options: EstimatorOptions::default(), last: None })
     }
 
     /// The rig.
@@ -110,15 +116,7 @@ impl CubePoseEstimator {
 
     /// Detects the cube's markers in one image (ROI-limited when `roi` is given).
     pub fn detect(&self, side: Side, img: &Mat, roi: Option<Rect>) -> Result<Vec<Detection>> {
-        let cube = &self.cube;
-        let mut dets = self.detector.detect(img, self.rig.camera(side), roi, &|id| cube.index_of(id).is_some())?;
-        // An id seen twice in one image is ambiguous: drop both.
-        let mut count: BTreeMap<i32, usize> = BTreeMap::new();
-        for d in &dets {
-            *count.entry(d.id).or_default() += 1;
-        }
-        dets.retain(|d| count.get(&d.id) == Some(&1));
-        Ok(dets)
+        detect_cube_markers(&self.detector, &self.cube, self.rig.camera(side), img, roi)
     }
 
     fn roi(&self, side: Side, pose: &Isometry3<f64>) -> Option<Rect> {
@@ -175,9 +173,19 @@ impl CubePoseEstimator {
             used_roi = !dets[0].is_empty() || !dets[1].is_empty();
         }
         if !used_roi {
-            for side in Side::BOTH {
-                dets[side.index()] = self.detect(side, imgs[side.index()], None)?;
-            }
+            // Full-image detection of the two images in parallel (each is
+            // independent; the ROI path is short enough to stay serial).
+            self.right_detector.refine = self.detector.refine;
+            let Self { rig, cube, detector, right_detector, .. } = &mut *self;
+            let (cube, rig, detector) = (&*cube, &*rig, &*detector);
+            let (left_dets, right_dets) = std::thread::scope(|scope| {
+                let right = scope.spawn(move || detect_cube_markers(right_detector, cube, rig.camera(Side::Right), imgs[1], None));
+                let left = detect_cube_markers(detector, cube, rig.camera(Side::Left), imgs[0], None);
+                // A panic there is re-raised here, as it would be serially.
+                (left, right.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            });
+            dets[0] = left_dets?;
+            dets[1] = right_dets?;
         }
         let mut est = self.solve(dets);
         est.used_roi = used_roi;
@@ -390,4 +398,16 @@ impl CubePoseEstimator {
         }
         Some(refined)
     }
+}
+
+/// The cube's markers in one image: detection, corner refinement, and ids
+/// seen twice dropped (ambiguous).
+fn detect_cube_markers(detector: &Detector, cube: &CubeModel, cam: &CameraModel, img: &Mat, roi: Option<Rect>) -> Result<Vec<Detection>> {
+    let mut dets = detector.detect(img, cam, roi, &|id| cube.index_of(id).is_some())?;
+    let mut count: BTreeMap<i32, usize> = BTreeMap::new();
+    for d in &dets {
+        *count.entry(d.id).or_default() += 1;
+    }
+    dets.retain(|d| count.get(&d.id) == Some(&1));
+    Ok(dets)
 }
