@@ -12,7 +12,7 @@
 //! **Thresholding windows.** OpenCV's default adaptive thresholding runs three
 //! window sizes (3, 13, 23 px), each followed by a contour search: most of a
 //! full-image detection. One 13-px window finds the cube's markers on the
-//! synthetic test frames (0.5–1 m, 1024×768) as well and better (tip RMS
+//! synthetic test frames (1.0–1.5 m, 1024×768) as well and better (tip RMS
 //! 2.08 → 1.12 mm, orientation 0.38 → 0.35° on `accuracy.rs`'s 33 frames;
 //! fewer spurious candidates) in 40 % of the time, so it is tried first; an
 //! image where it finds no wanted marker is searched again with the default
