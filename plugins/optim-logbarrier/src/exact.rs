@@ -10,9 +10,10 @@
 //! κ, so one T* serves every solve of a prepared path
 //! ([`crate::Prepared::exact_optimum`]).
 
-use crate::barrier::BarrierProblem;
+use crate::barrier::{BarrierProblem, Weights};
 use crate::gap;
 use crate::newton::{self, NewtonSettings, Workspace};
+use crate::tridiagonal;
 
 /// Stop when the certified gap is below this fraction of the duration: a
 /// "x.xx % slower than T*" is then exact in its last digit. (Much below,
@@ -72,6 +73,7 @@ pub fn continue_to_optimum(
     // certificate after each, so no step is taken once the target is met.
     let mut iterations = 0;
     let mut scale = 1.0;
+    let mut predictor = Predictor::default();
     // Stage 0 re-certifies the solution itself (no Newton step when it has
     // converged): a κ already below the target costs nothing more.
     for _ in 0..=MAX_STAGES {
@@ -95,7 +97,59 @@ pub fn continue_to_optimum(
         if final_stage || !converged {
             return None;
         }
-        scale = (scale / STAGE_FACTOR).max(last);
+        let next = (scale / STAGE_FACTOR).max(last);
+        predictor.step(p, w, 1.0 - next / scale, work);
+        scale = next;
     }
     None
+}
+
+/// The predictor along the central path b(μ) (μ: the barrier scale). At a
+/// minimiser, ∇f0 + μ∇Φ = 0; differentiating, H b' + ∇Φ = 0, so
+/// `b' = H⁻¹∇f0/μ` and the linear prediction for μ → μ(1 − ρ) is
+/// `Δb = −ρ H⁻¹∇f0`, cut to stay strictly feasible. Newton then corrects
+/// from much closer to the new minimiser than from the old one.
+#[derive(Default)]
+struct Predictor {
+    grad: Vec<f64>,
+    diag: Vec<f64>,
+    off: Vec<f64>,
+    grad0: Vec<f64>,
+    diag0: Vec<f64>,
+    off0: Vec<f64>,
+    inv: Vec<f64>,
+    dir: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+impl Predictor {
+    /// Moves `b` (a minimiser at weights `w`) by the prediction for the
+    /// scale reduced by the fraction `rho`; leaves it unchanged if anything
+    /// is not as expected (Newton then starts from the old minimiser).
+    fn step(&mut self, p: &BarrierProblem, w: Weights, rho: f64, b: &mut [f64]) {
+        let m = p.n_free();
+        for v in [&mut self.grad, &mut self.diag, &mut self.grad0, &mut self.diag0, &mut self.dir, &mut self.scratch] {
+            v.resize(m, 0.0);
+        }
+        self.off.resize(m.saturating_sub(1), 0.0);
+        self.off0.resize(m.saturating_sub(1), 0.0);
+        self.inv.resize(3 * p.n * p.ndof, 0.0);
+        let zero = Weights { tau: 0.0, vel: 0.0 };
+        if p.evaluate_fused(b, w, &mut self.grad, &mut self.diag, &mut self.off, &mut self.inv).is_none()
+            || p.evaluate_fused(b, zero, &mut self.grad0, &mut self.diag0, &mut self.off0, &mut self.inv).is_none()
+            || !tridiagonal::solve_spd(&self.diag, &self.off, &self.grad0, &mut self.dir, &mut self.scratch)
+        {
+            return;
+        }
+        for d in &mut self.dir {
+            *d *= -rho;
+        }
+        let step = p.max_step(b, &self.dir, 1.0);
+        if !(step > 0.0 && step.is_finite()) {
+            return;
+        }
+        for (k, d) in self.dir.iter().enumerate() {
+            b[k + 1] += step * d;
+        }
+    }
 }

@@ -18,7 +18,9 @@
 //! rest-to-rest joint-space path, a joint reversing): there the largest x_i
 //! forces a stop at s_{i+1}. So the provider reports the certified bound
 //! T* ≥ T(max of every range) as `lower_bound`: equal to the duration when
-//! the greedy profile is optimal, a few 0.01 % below it otherwise.
+//! the greedy profile is optimal, a few 0.01 % below it otherwise. (When no
+//! row has positive coefficients on both, the pass is optimal by
+//! construction and the ranges are not computed.)
 //!
 //! **Do not mix it with the midpoint formulation** of the barrier method
 //! (`optimizer/log-barrier`, eq. 4.15–4.24): there the velocity bound of
@@ -38,7 +40,7 @@ use rpar_sdk::{JointPath, Limits, Optimizer, OptimizerParams, PlanError, RobotMo
 
 use crate::chain::{self, ChainFailure};
 use crate::coefficients::{self, PathCoefficients, Sampling};
-use crate::lp2::{HalfPlane, Interval};
+use crate::lp2::HalfPlane;
 use crate::output;
 
 /// Joint j's two torque half-planes at stage i, in (x_i, x_{i+1}).
@@ -117,9 +119,10 @@ fn diagnose(coef: &PathCoefficients, f: ChainFailure, b_start: f64) -> PlanError
 pub struct GridSolution {
     /// b_0 … b_N of the greedy pass.
     pub b: Vec<f64>,
-    /// The exact range of every b_i over the feasible set (forward reachable
-    /// sets intersected with the controllable ones).
-    pub ranges: Vec<Interval>,
+    /// The largest value of every b_i over the feasible set (the upper ends
+    /// of the forward reachable sets intersected with the controllable ones;
+    /// `b` itself when every stage is max-closed, see [`solve_grid`]).
+    pub upper: Vec<f64>,
     /// The coefficients at the grid points.
     pub coef: PathCoefficients,
 }
@@ -135,14 +138,13 @@ impl GridSolution {
     /// T* ≥ T(hi). Equal to the duration when the greedy profile reaches every
     /// upper end (then it is the optimum).
     pub fn lower_bound(&self) -> f64 {
-        let hi: Vec<f64> = self.ranges.iter().map(|r| r.hi).collect();
-        duration(&hi).min(self.duration())
+        duration(&self.upper).min(self.duration())
     }
 
     /// Whether the greedy profile is the componentwise maximum of the
     /// feasible set, hence time-optimal (relative tolerance 1e-9).
     pub fn is_optimal(&self) -> bool {
-        self.b.iter().zip(&self.ranges).all(|(b, r)| *b >= r.hi - 1e-9 * (1.0 + r.hi.abs()))
+        self.b.iter().zip(&self.upper).all(|(b, hi)| *b >= hi - 1e-9 * (1.0 + hi.abs()))
     }
 }
 
@@ -176,8 +178,30 @@ pub fn solve_grid(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, b_s
     if let Some(i) = (0..n).find(|&i| b[i] <= 0.0 && b[i + 1] <= 0.0) {
         return Err(diagnose(&coef, ChainFailure::Stage(i), b_start));
     }
-    let ranges = chain::forward_reachable(&k, b_start, stage).map_err(|f| diagnose(&coef, f, b_start))?;
-    Ok(GridSolution { b, ranges, coef })
+    // Where every stage is max-closed the greedy profile is the greatest
+    // feasible point: no forward pass is needed to know it is optimal.
+    let upper = if stages_are_max_closed(&coef) {
+        b.clone()
+    } else {
+        let ranges = chain::forward_reachable(&k, b_start, stage).map_err(|f| diagnose(&coef, f, b_start))?;
+        ranges.iter().map(|r| r.hi).collect()
+    };
+    Ok(GridSolution { b, upper, coef })
+}
+
+/// Whether every stage polygon is closed under the componentwise maximum:
+/// no half-plane `a x + b y ≤ h` has `a·b > 0`. Then the feasible set is a
+/// lattice, its greatest element exists, and the greedy pass finds it (by
+/// induction: from the greatest x_i the greatest x_{i+1} is reachable, and
+/// the greedy pass takes nothing smaller). The controllable-set bounds are
+/// axis-aligned and do not matter.
+fn stages_are_max_closed(coef: &PathCoefficients) -> bool {
+    let mut planes = Vec::with_capacity(4 * coef.ndof);
+    (0..coef.n_segments).all(|i| {
+        planes.clear();
+        grid_stage_planes(coef, i, &mut planes);
+        planes.iter().all(|p| p.a * p.b <= 0.0)
+    })
 }
 
 /// The reachability provider.

@@ -90,7 +90,7 @@ fn a_greedy_profile_that_reaches_every_range_is_certified_optimal() {
     // The quintic of the same move is not certified: its greedy profile stops
     // at s_2 (b_2 = 0) where b_2 could reach more.
     let sol = solve_grid(&robot, &quintic(200, &qa, &qb), robot.limits(), 0.0, 0.0).unwrap();
-    assert!(!sol.is_optimal() && sol.b[2] == 0.0 && sol.ranges[2].hi > 1.0, "b {:?} ranges {:?}", &sol.b[..4], &sol.ranges[..4]);
+    assert!(!sol.is_optimal() && sol.b[2] == 0.0 && sol.upper[2] > 1.0, "b {:?} upper {:?}", &sol.b[..4], &sol.upper[..4]);
     assert!(sol.lower_bound() < sol.duration());
 }
 

@@ -79,3 +79,4 @@ fn scorbot_arm_tilted_too_far_is_infeasible() {
     assert!(excess > 0.0);
 }
 
+
