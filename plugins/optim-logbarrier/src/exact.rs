@@ -79,8 +79,8 @@ pub fn continue_to_optimum(
     for _ in 0..=MAX_STAGES {
         let w = p.weights(kappa_tau * scale, kappa_v * scale);
         let final_stage = scale <= last;
-        let settings = NewtonSettings { tolerance: if final_stage { 1e-11 } else { 1e-9 }, max_iterations: CHUNK, ..NewtonSettings::default() };
-        let mut converged = false;
+        let settings = NewtonSettings { tolerance: if final_stage { 1e-11 } else { 1e-7 }, max_iterations: CHUNK, ..NewtonSettings::default() };
+        let mut previous = f64::INFINITY;
         for _ in 0..MAX_CHUNKS {
             let report = newton::minimize(p, w, work, &settings, ws)?;
             iterations += report.iterations;
@@ -88,13 +88,15 @@ pub fn continue_to_optimum(
             if cert.gap() <= RELATIVE_GAP * cert.duration {
                 return Some(ExactOptimum { t_star: cert.duration, lower_bound: cert.lower_bound, iterations });
             }
-            converged = report.converged;
-            if converged || report.iterations < CHUNK {
+            // Done with this stage when converged, or when the gradient is
+            // small and a chunk no longer halves it (its round-off floor,
+            // often ≈ 1e-9; early damped steps may raise it).
+            if report.converged || (report.grad_norm < 1e-6 && report.grad_norm > 0.5 * previous) {
                 break;
             }
+            previous = report.grad_norm;
         }
-        // A stalled stage: smaller κ only conditions the Hessian worse.
-        if final_stage || !converged {
+        if final_stage {
             return None;
         }
         let next = (scale / STAGE_FACTOR).max(last);

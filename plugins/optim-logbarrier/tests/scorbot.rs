@@ -80,3 +80,27 @@ fn scorbot_arm_tilted_too_far_is_infeasible() {
 }
 
 
+
+
+#[test]
+fn every_kappa_pair_of_the_thesis_ladders_gets_the_same_t_star() {
+    // Each single call continues from its own κ (a small κ_τ with the
+    // largest κ_v once stalled on a gradient floor of 1.3e-9 and gave none).
+    let robot = load_robot("scorbot-er7", &repo_assets_root()).unwrap();
+    let path = scorbot_path(200);
+    for vel in [Some(5.0), None] {
+        let lim = limits(&robot, vel);
+        let mut all = Vec::new();
+        for kt in rpar_sdk::optimizer::KAPPA_TAU_LADDER {
+            for kv in rpar_sdk::optimizer::KAPPA_V_LADDER {
+                let p = OptimizerParams { kappa_tau: kt, kappa_v: kv, ..OptimizerParams::default() };
+                let t = optimize(&robot, &path, &lim, &p).unwrap();
+                let ts = t.t_star.unwrap_or_else(|| panic!("no T* at κ = ({kt}, {kv})"));
+                assert!(ts <= t.duration && ts >= t.lower_bound.unwrap());
+                all.push(ts);
+            }
+        }
+        let (lo, hi) = all.iter().fold((f64::INFINITY, 0.0f64), |(a, b), t| (a.min(*t), b.max(*t)));
+        assert!(hi - lo <= rpar_optim_logbarrier::exact::RELATIVE_GAP * lo, "T* from {lo} to {hi}");
+    }
+}
