@@ -7,8 +7,9 @@ use crate::error::RobotError;
 /// Joint values (rad for revolute, m for prismatic joints), one per joint.
 pub type JointVector = nalgebra::DVector<f64>;
 
-/// Checks that `v` has `dof` finite entries; `what` names the argument in the error.
-pub fn check_joint_slice(what: &'static str, v: &[f64], dof: usize) -> Result<(), RobotError> {
+/// Checks that `v` has `dof` entries (an output buffer: its values do not
+/// matter); `what` names the argument in the error.
+pub fn check_joint_len(what: &'static str, v: &[f64], dof: usize) -> Result<(), RobotError> {
     if v.len() != dof {
         return Err(RobotError::DofMismatch {
             what,
@@ -16,6 +17,12 @@ pub fn check_joint_slice(what: &'static str, v: &[f64], dof: usize) -> Result<()
             got: v.len(),
         });
     }
+    Ok(())
+}
+
+/// Checks that `v` has `dof` finite entries; `what` names the argument in the error.
+pub fn check_joint_slice(what: &'static str, v: &[f64], dof: usize) -> Result<(), RobotError> {
+    check_joint_len(what, v, dof)?;
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(RobotError::NotFinite {
             what,

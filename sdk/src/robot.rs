@@ -9,7 +9,7 @@ use crate::reach::ToolReach;
 use crate::robot_edit::RobotParameters;
 use crate::export::Exporter;
 use crate::frame::Pose;
-use crate::joint::{JointVector, check_joint_slice};
+use crate::joint::{JointVector, check_joint_len, check_joint_slice};
 use crate::limits::Limits;
 
 /// The fan-shaped region a TCP reaches at one height (§3.3.5, Fig. 3.7):
@@ -469,7 +469,7 @@ pub trait RobotModel: Send + Sync {
     /// `forward_dynamics` and copies; a model overrides it to compute in
     /// place without allocating.
     fn forward_dynamics_into(&self, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<(), RobotError> {
-        check_joint_slice("qdd", qdd, self.dof())?;
+        check_joint_len("qdd", qdd, self.dof())?;
         qdd.copy_from_slice(self.forward_dynamics(q, qd, tau)?.as_slice());
         Ok(())
     }

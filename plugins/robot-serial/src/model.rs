@@ -468,7 +468,7 @@ impl RobotModel for SerialRobot {
     fn forward_dynamics_into(&self, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> Result<(), RobotError> {
         let n = self.dof();
         check_joint_slice("tau", tau, n)?;
-        check_joint_slice("qdd", qdd, n)?;
+        rpar_sdk::joint::check_joint_len("qdd", qdd, n)?;
         check_joint_slice("q", q, n)?;
         check_joint_slice("qd", qd, n)?;
         if aba::forward_dynamics(&self.fast, q, qd, tau, qdd) {

@@ -113,7 +113,17 @@ fn forward_of_inverse_dynamics_is_identity() {
             for i in 0..n {
                 assert!((back[i] - qdd[i]).abs() < 1e-9, "{back} vs {qdd:?}");
             }
+            // The in-place form writes the same values whatever the output
+            // buffer held (only its length is checked).
+            let mut out = vec![f64::NAN; n];
+            robot.forward_dynamics_into(&q, &qd, tau.as_slice(), &mut out).expect("fd into a NaN-filled buffer");
+            assert_eq!(out.as_slice(), back.as_slice());
         }
+        let mut short = vec![0.0; n - 1];
+        assert!(matches!(
+            robot.forward_dynamics_into(&vec![0.0; n], &vec![0.0; n], &vec![0.0; n], &mut short),
+            Err(rpar_sdk::RobotError::DofMismatch { what: "qdd", .. })
+        ));
     }
 }
 
