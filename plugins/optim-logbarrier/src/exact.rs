@@ -67,7 +67,7 @@ pub fn continue_to_optimum(
     let weights_now = p.barrier_weight_sum(p.weights(kappa_tau, kappa_v));
     let target = 0.5 * RELATIVE_GAP * p.duration(b);
     let last = (target / weights_now).min(1.0);
-    // Intermediate stages to 1e-9; the last one toward 1e-11 (the residual
+    // Intermediate stages to 1e-7; the last one toward 1e-11 (the residual
     // term ε is ‖r‖ times the b ranges, up to 1e3: a tight gradient keeps it
     // below the barrier weights). Newton runs in chunks of CHUNK steps with a
     // certificate after each, so no step is taken once the target is met.
@@ -100,7 +100,7 @@ pub fn continue_to_optimum(
             return None;
         }
         let next = (scale / STAGE_FACTOR).max(last);
-        predictor.step(p, w, 1.0 - next / scale, work);
+        predictor.step(p, ws, 1.0 - next / scale, work);
         scale = next;
     }
     None
@@ -113,9 +113,6 @@ pub fn continue_to_optimum(
 /// from much closer to the new minimiser than from the old one.
 #[derive(Default)]
 struct Predictor {
-    grad: Vec<f64>,
-    diag: Vec<f64>,
-    off: Vec<f64>,
     grad0: Vec<f64>,
     diag0: Vec<f64>,
     off0: Vec<f64>,
@@ -125,21 +122,22 @@ struct Predictor {
 }
 
 impl Predictor {
-    /// Moves `b` (a minimiser at weights `w`) by the prediction for the
-    /// scale reduced by the fraction `rho`; leaves it unchanged if anything
-    /// is not as expected (Newton then starts from the old minimiser).
-    fn step(&mut self, p: &BarrierProblem, w: Weights, rho: f64, b: &mut [f64]) {
+    /// Moves `b` (a minimiser, whose Hessian the Newton workspace `ws` holds
+    /// from its last evaluation) by the prediction for the scale reduced by
+    /// the fraction `rho`; leaves it unchanged if anything is not as expected
+    /// (Newton then starts from the old minimiser).
+    fn step(&mut self, p: &BarrierProblem, ws: &Workspace, rho: f64, b: &mut [f64]) {
         let m = p.n_free();
-        for v in [&mut self.grad, &mut self.diag, &mut self.grad0, &mut self.diag0, &mut self.dir, &mut self.scratch] {
+        for v in [&mut self.grad0, &mut self.diag0, &mut self.dir, &mut self.scratch] {
             v.resize(m, 0.0);
         }
-        self.off.resize(m.saturating_sub(1), 0.0);
         self.off0.resize(m.saturating_sub(1), 0.0);
         self.inv.resize(3 * p.n * p.ndof, 0.0);
         let zero = Weights { tau: 0.0, vel: 0.0 };
-        if p.evaluate_fused(b, w, &mut self.grad, &mut self.diag, &mut self.off, &mut self.inv).is_none()
+        let (diag, off) = ws.hessian();
+        if diag.len() != m
             || p.evaluate_fused(b, zero, &mut self.grad0, &mut self.diag0, &mut self.off0, &mut self.inv).is_none()
-            || !tridiagonal::solve_spd(&self.diag, &self.off, &self.grad0, &mut self.dir, &mut self.scratch)
+            || !tridiagonal::solve_spd(diag, off, &self.grad0, &mut self.dir, &mut self.scratch)
         {
             return;
         }

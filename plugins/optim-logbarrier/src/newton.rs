@@ -83,6 +83,11 @@ impl Workspace {
     pub fn gradient(&self) -> &[f64] {
         &self.grad
     }
+
+    /// The Hessian (diagonal, off-diagonal) at the last evaluated point.
+    pub fn hessian(&self) -> (&[f64], &[f64]) {
+        (&self.diag, &self.off)
+    }
 }
 
 fn norm(v: &[f64]) -> f64 {

@@ -134,8 +134,8 @@ impl GridSolution {
     }
 
     /// A certified lower bound on the grid-point optimum T*: the duration is
-    /// decreasing in every b_i and no feasible b_i exceeds `ranges[i].hi`, so
-    /// T* ≥ T(hi). Equal to the duration when the greedy profile reaches every
+    /// decreasing in every b_i and no feasible b_i exceeds `upper[i]`, so
+    /// T* ≥ T(upper). Equal to the duration when the greedy profile reaches every
     /// upper end (then it is the optimum).
     pub fn lower_bound(&self) -> f64 {
         duration(&self.upper).min(self.duration())

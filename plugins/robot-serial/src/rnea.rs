@@ -40,8 +40,6 @@ pub struct FastJoint {
     /// Inertia about the body origin, `I_c − m[c]×[c]×` (the spatial
     /// inertia's upper-left block, for the mass matrix and forward dynamics).
     pub inertia_origin: Matrix3<f64>,
-    /// `m[c]×`, the spatial inertia's upper-right block.
-    pub first_moment_cross: Matrix3<f64>,
     /// Reflected rotor inertia (kg·m²).
     pub rotor: f64,
     /// Friction.
@@ -74,7 +72,6 @@ impl FastChain {
                 com: e.inertia.com,
                 inertia: e.inertia.inertia,
                 inertia_origin: e.inertia.inertia - e.inertia.com.cross_matrix() * e.inertia.com.cross_matrix() * e.inertia.mass,
-                first_moment_cross: e.inertia.com.cross_matrix() * e.inertia.mass,
                 rotor: e.rotor_inertia,
                 friction: e.friction,
             })
