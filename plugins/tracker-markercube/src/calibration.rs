@@ -31,6 +31,9 @@ pub struct CubeCalibration {
     pub frames_used: usize,
     /// Per marker id: in how many used frames it was seen.
     pub observations: BTreeMap<i32, usize>,
+    /// Per marker id: RMS reprojection error (px) of its corners in the
+    /// views kept by the outlier rejection.
+    pub marker_rms_px: BTreeMap<i32, f64>,
 }
 
 /// `T_C_M` of a single marker from its detections (stereo when both views saw it).
@@ -70,7 +73,7 @@ pub fn marker_pose(rig: &StereoRig, side_m: f64, left: Option<&Detection>, right
 }
 
 /// Averages rigid transforms (chordal mean of the rotations, mean translation).
-fn mean_pose(poses: &[Isometry3<f64>]) -> Option<Isometry3<f64>> {
+pub(crate) fn mean_pose(poses: &[Isometry3<f64>]) -> Option<Isometry3<f64>> {
     let first = poses.first()?;
     let mut q = nalgebra::Vector4::zeros();
     let mut t = Vector3::zeros();
@@ -116,7 +119,12 @@ pub fn calibrate_cube(rig: &StereoRig, initial: &CubeModel, frames: &[[Vec<Detec
         }
     }
     if data.is_empty() {
-        return Err(invalid("no frame shows two or more markers".into()));
+        return Err(MarkerCubeError::TooFewViews {
+            step: "cube calibration",
+            needed: 1,
+            got: 0,
+            hint: "no frame shows two or more of the cube's markers; turn the cube so that edges and corners face the cameras".into(),
+        });
     }
     // Initial marker transforms by breadth-first linking from the dominant marker.
     let mut t_t_m: Vec<Option<Isometry3<f64>>> = vec![None; nm];
@@ -143,7 +151,12 @@ pub fn calibrate_cube(rig: &StereoRig, initial: &CubeModel, frames: &[[Vec<Detec
         match t {
             Some(_) => markers.push(i),
             None => {
-                return Err(invalid(format!("marker {} is never seen together with a linked marker", initial.markers[i].id)));
+                return Err(MarkerCubeError::TooFewViews {
+                    step: "cube calibration",
+                    needed: 1,
+                    got: 0,
+                    hint: format!("marker {} is never seen together with a marker linked to the dominant one {dominant}", initial.markers[i].id),
+                });
             }
         }
     }
@@ -291,7 +304,16 @@ pub fn calibrate_cube(rig: &StereoRig, initial: &CubeModel, frames: &[[Vec<Detec
         tip: initial.tip,
     };
     let _ = markers;
-    Ok(CubeCalibration { model, rms_px: (cost / obs.len().max(1) as f64).sqrt(), frames_used: nf, observations: counts })
+    let mut per_marker: BTreeMap<i32, (f64, usize)> = BTreeMap::new();
+    for &(fi, mi, side, p, z) in &obs {
+        let x = rig.to_camera(side, &(t_f[fi] * t_m[mi]).transform_point(&p));
+        let e = (nalgebra::Vector2::new(x.x / x.z, x.y / x.z) - z) * rig.camera(side).focal();
+        let v = per_marker.entry(initial.markers[mi].id).or_default();
+        v.0 += e.norm_squared();
+        v.1 += 1;
+    }
+    let marker_rms_px = per_marker.into_iter().map(|(id, (s, c))| (id, (s / c as f64).sqrt())).collect();
+    Ok(CubeCalibration { model, rms_px: (cost / obs.len().max(1) as f64).sqrt(), frames_used: nf, observations: counts, marker_rms_px })
 }
 
 /// Result of [`pivot_calibration`].
@@ -310,7 +332,7 @@ pub struct Pivot {
 /// `p` (in C) by linear least squares.
 pub fn pivot_calibration(poses: &[Isometry3<f64>]) -> Result<Pivot> {
     if poses.len() < 3 {
-        return Err(MarkerCubeError::Invalid { what: "pivot calibration", reason: format!("needs ≥ 3 poses, got {}", poses.len()) });
+        return Err(MarkerCubeError::TooFewViews { step: "pivot calibration", needed: 3, got: poses.len(), hint: "track the probe while it is turned about its tip".into() });
     }
     let mut a = DMatrix::<f64>::zeros(3 * poses.len(), 6);
     let mut b = DVector::<f64>::zeros(3 * poses.len());
@@ -324,7 +346,10 @@ pub fn pivot_calibration(poses: &[Isometry3<f64>]) -> Result<Pivot> {
     let smin = svd.singular_values.min();
     let smax = svd.singular_values.max();
     if !(smin > 1e-3 * smax) {
-        return Err(MarkerCubeError::Invalid { what: "pivot calibration", reason: format!("poses do not rotate enough (condition {:.1e})", smax / smin.max(1e-300)) });
+        return Err(MarkerCubeError::Degenerate {
+            step: "pivot calibration",
+            reason: format!("the poses do not rotate enough about two axes to fix the tip (condition {:.1e}); tilt the probe about its resting tip in two directions", smax / smin.max(1e-300)),
+        });
     }
     let x = svd.solve(&b, 1e-12).map_err(|e| MarkerCubeError::Invalid { what: "pivot calibration", reason: e.to_string() })?;
     let res = &a * &x - &b;

@@ -99,6 +99,26 @@ pub enum MarkerCubeError {
         /// What is wrong.
         reason: String,
     },
+    /// A calibration or registration saw too little to determine its result.
+    #[error("{step}: {got} usable views, needs at least {needed}: {hint}")]
+    TooFewViews {
+        /// The step (`registration`, `cube calibration`, `pivot calibration`).
+        step: &'static str,
+        /// Views needed.
+        needed: usize,
+        /// Views that were usable.
+        got: usize,
+        /// What to capture instead.
+        hint: String,
+    },
+    /// The views do not determine the result (e.g. a pivot motion without rotation).
+    #[error("{step}: {reason}")]
+    Degenerate {
+        /// The step.
+        step: &'static str,
+        /// Why, and what to capture instead.
+        reason: String,
+    },
     /// An OpenCV call failed.
     #[error("OpenCV {context}: {source}")]
     OpenCv {

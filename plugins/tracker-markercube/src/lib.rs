@@ -12,6 +12,8 @@
 //! * [`pose`]: the per-pair estimator with planar-flip rejection and confidence.
 //! * [`calibration`]: cube self-calibration, pivot calibration, ChArUco stereo calibration.
 //! * [`registration`]: `T_C_B` from a table fiducial (§3.3.4), stored and reused.
+//! * [`commission`]: registration, cube and tip calibration of a recorded
+//!   sequence with residuals and warnings (`rpar register`, `calibrate-cube`, `calibrate-tip`).
 //! * [`filter`]: One-Euro filtering; [`tracker`]: the [`Tracker`] with drop-out
 //!   hold, a speed gate on single-view poses, and the undistorted left image
 //!   as the AR background ([`Tracker::camera_view`], [`tracker::PinholeUndistorter`]).
@@ -53,6 +55,7 @@ pub mod calibration;
 pub mod camera;
 pub mod charuco;
 pub mod cli;
+pub mod commission;
 pub mod cube;
 pub mod detect;
 pub mod error;

@@ -3,6 +3,7 @@
 mod accuracy;
 mod calibration;
 mod charuco;
+mod commission;
 mod errors;
 mod flip;
 mod replay;

@@ -248,6 +248,14 @@ impl SyntheticRenderer {
         Ok(bits)
     }
 
+    /// A printed marker `id` of side `side` (m) with its white quiet zone at
+    /// `T_C_M` (e.g. a registration fiducial lying on the table).
+    pub fn marker_patch(&mut self, id: i32, side: f64, t_c_m: &Isometry3<f64>) -> Result<Patch> {
+        let bits = self.marker_bits(id)?;
+        let h = 0.5 * side + self.options.quiet_zone;
+        Ok(Patch { pose: *t_c_m, half: Vector2::new(h, h), texture: Texture::Marker { bits, cells: self.cells, side }, one_sided: true, shaded: true })
+    }
+
     /// Patches of the probe (cube body, markers, handle) at `T_C_T`.
     pub fn probe_patches(&mut self, cube: &CubeModel, t_c_t: &Isometry3<f64>) -> Result<Vec<Patch>> {
         let mut out = Vec::new();
@@ -292,15 +300,7 @@ impl SyntheticRenderer {
             });
         }
         for m in &cube.markers {
-            let bits = self.marker_bits(m.id)?;
-            let h = 0.5 * m.side + self.options.quiet_zone;
-            out.push(Patch {
-                pose: t_c_t * m.pose,
-                half: Vector2::new(h, h),
-                texture: Texture::Marker { bits, cells: self.cells, side: m.side },
-                one_sided: true,
-                shaded: true,
-            });
+            out.push(self.marker_patch(m.id, m.side, &(t_c_t * m.pose))?);
         }
         Ok(out)
     }

@@ -213,3 +213,22 @@ pub fn project_marker(rig: &StereoRig, side: Side, t_c_m: &Isometry3<f64>, side_
     }
     Some(out)
 }
+
+/// One stereo pair of a printed marker lying at `T_C_M` on a grey table
+/// (a registration fiducial), lit and blurred as a frame of a sequence drawn
+/// from `seed`.
+pub fn fiducial_pair(renderer: &mut SyntheticRenderer, id: i32, side_m: f64, t_c_m: &Isometry3<f64>, seed: u64) -> Result<[opencv::core::Mat; 2]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(7));
+    let opts = renderer.options;
+    let table = Patch { pose: *t_c_m * Translation3::new(0.0, 0.0, -0.0005), half: Vector2::new(0.4, 0.3), texture: Texture::Uniform(0.5), one_sided: false, shaded: true };
+    let marker = renderer.marker_patch(id, side_m, t_c_m)?;
+    let scene = Scene {
+        patches: vec![table, marker],
+        gain: rng.random_range(opts.gain.0..opts.gain.1),
+        gradient: rng.random_range(-0.3..0.3),
+        light: Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..0.0), -1.0),
+        blur_sigma: rng.random_range(opts.blur_sigma.0..opts.blur_sigma.1),
+        seed: rng.random::<u64>(),
+    };
+    renderer.render(&scene)
+}
