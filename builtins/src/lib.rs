@@ -63,10 +63,16 @@ pub fn repo_assets_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets")
 }
 
-/// A tool of the marker-cube tracker plugin that is not a provider: the
-/// ChArUco stereo calibration of `rpar calibrate` (and its printable board).
+/// Tools of the marker-cube tracker plugin that are not providers: the
+/// ChArUco stereo calibration of `rpar calibrate` (and its printable board)
+/// and the commissioning commands (`rpar register`, `calibrate-cube`,
+/// `calibrate-tip`, `record`).
 #[cfg(feature = "tracker-markercube")]
 pub mod tracker_tools {
+    pub use rpar_tracker_markercube::PROVIDER_ID;
     pub use rpar_tracker_markercube::charuco::CharucoBoardSpec;
     pub use rpar_tracker_markercube::cli::{calibrate_dirs, write_board_png};
+    pub use rpar_tracker_markercube::commands::{Outcome, RecordReport, calibrate_cube_cmd, calibrate_tip_cmd, record_cmd, register_cmd};
+    pub use rpar_tracker_markercube::commission::DEFAULT_MAX_FRAMES;
+    pub use rpar_tracker_markercube::registration::Fiducial;
 }

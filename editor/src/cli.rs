@@ -54,6 +54,18 @@ pub enum Command {
     /// Calibrate a stereo rig from ChArUco board image pairs (or write the printable board).
     #[cfg(feature = "tracker-markercube")]
     Calibrate(crate::cmd_track::CalibrateArgs),
+    /// Register the cameras to the robot base from a fiducial seen in stereo pairs (updates a cell file).
+    #[cfg(feature = "tracker-markercube")]
+    Register(crate::cmd_cell::RegisterArgs),
+    /// Refine the marker poses on the cube from a recorded sequence (updates a cell file).
+    #[cfg(feature = "tracker-markercube")]
+    CalibrateCube(crate::cmd_cell::CalibrateCubeArgs),
+    /// Pivot-calibrate the probe tip from a sequence of the probe turned about it (updates a cell file).
+    #[cfg(feature = "tracker-markercube")]
+    CalibrateTip(crate::cmd_cell::CalibrateTipArgs),
+    /// Record stereo pairs (and the tracked poses) from a cell's camera, for calibration and replay.
+    #[cfg(feature = "tracker-markercube")]
+    Record(crate::cmd_cell::RecordArgs),
     /// Write a trajectory as a controller program (acl, csv, json, urscript, krl, rapid).
     Export(crate::cmd_plan::ExportArgs),
     /// Create a plugin crate (robot, optimizer, interp, mode or tracker) that builds as it is.

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use rpar_sdk::registry::TrackerKind;
-use rpar_sdk::{ProviderConfig, ProviderKind, Registry};
+use rpar_sdk::{ProviderKind, Registry};
 
 /// Options of `rpar track`: one pair (`--left/--right`) or two folders of
 /// pairs (`--left-dir/--right-dir`, one JSON line per pair, in name order).
@@ -39,6 +39,10 @@ pub struct TrackArgs {
     /// JSON output (the only format; accepted for scripts that pass it).
     #[arg(long)]
     pub json: bool,
+    /// Track with the tracker and camera of this cell file (its options come
+    /// first; `--calib`, `--cube`, `--option` and the image arguments override them).
+    #[arg(long, value_name = "cell.ron")]
+    pub cell: Option<PathBuf>,
 }
 
 fn image_trackers(registry: &Registry) -> String {
@@ -51,14 +55,21 @@ const MAX_POLLS: usize = 1_000_000;
 
 /// Runs `rpar track`; the JSON lines to print, or a message.
 pub fn run(args: &TrackArgs, registry: &Registry) -> Result<String, String> {
-    let source = match (&args.left, &args.right, &args.left_dir, &args.right_dir) {
-        (Some(l), Some(r), None, None) => format!("pair:{},{}", l.display(), r.display()),
-        (None, None, Some(ld), Some(rd)) => format!("folders:{},{}", ld.display(), rd.display()),
-        _ => return Err("give either --left and --right, or --left-dir and --right-dir".to_owned()),
+    let cell = match &args.cell {
+        Some(file) => Some(rpar_sdk::cell::Cell::load(file).and_then(|c| c.tracker_for(file, registry)).map_err(|e| e.to_string())?),
+        None => None,
     };
-    let id = match &args.tracker {
-        Some(id) => id.clone(),
-        None => registry
+    let source_option = args.options.iter().any(|o| o.starts_with("source="));
+    let source = match (&args.left, &args.right, &args.left_dir, &args.right_dir) {
+        (Some(l), Some(r), None, None) => Some(format!("pair:{},{}", l.display(), r.display())),
+        (None, None, Some(ld), Some(rd)) => Some(format!("folders:{},{}", ld.display(), rd.display())),
+        _ if source_option || cell.is_some() => None,
+        _ => return Err("give --left and --right, --left-dir and --right-dir, --option source=SPEC or --cell FILE".to_owned()),
+    };
+    let id = match (&args.tracker, &cell) {
+        (Some(id), _) => id.clone(),
+        (None, Some(c)) => c.id.clone(),
+        (None, None) => registry
             .providers(ProviderKind::Tracker)
             .find(|i| i.reads_option("source"))
             .map(|i| i.id.to_string())
@@ -72,7 +83,10 @@ pub fn run(args: &TrackArgs, registry: &Registry) -> Result<String, String> {
         return Err(format!("{id} does not read image sources (option `source`); trackers that do: {}", image_trackers(registry)));
     }
     // Raw per-pair measurements: no smoothing, no holding of lost poses.
-    let mut config = ProviderConfig::default().with("source", &source).with("filter", "none").with("hold_s", "0");
+    let mut config = cell.map(|c| c.config).unwrap_or_default().with("filter", "none").with("hold_s", "0");
+    if let Some(source) = &source {
+        config = config.with("source", source);
+    }
     if let Some(c) = &args.calib {
         config = config.with("calib", &c.display().to_string());
     }
@@ -141,6 +155,9 @@ pub struct CalibrateArgs {
     /// One JSON object instead of the text report.
     #[arg(long)]
     pub json: bool,
+    /// Also store the calibration in this cell file (tracker option `calib`; created when missing).
+    #[arg(long, value_name = "cell.ron")]
+    pub cell: Option<PathBuf>,
 }
 
 #[cfg(feature = "tracker-markercube")]
@@ -156,5 +173,8 @@ pub fn calibrate(args: &CalibrateArgs) -> Result<String, String> {
         return Err("give --left-dir, --right-dir and --out (or --board-png)".into());
     };
     let summary = calibrate_dirs(l, r, &board, out).map_err(|e| e.to_string())?;
+    if let Some(cell) = &args.cell {
+        crate::cmd_cell::store_calibration(cell, out)?;
+    }
     Ok(if args.json { summary.to_json_line() } else { summary.to_string() })
 }

@@ -19,6 +19,8 @@ pub mod cmd_robot;
 pub mod cmd_study;
 pub mod cmd_topp;
 pub mod cmd_track;
+#[cfg(feature = "tracker-markercube")]
+pub mod cmd_cell;
 pub mod edit;
 pub mod frames;
 pub mod headless;

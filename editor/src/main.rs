@@ -54,6 +54,14 @@ fn main() -> ExitCode {
         Command::Track(args) => report("rpar track", rpar_editor::cmd_track::run(&args, &registry)),
         #[cfg(feature = "tracker-markercube")]
         Command::Calibrate(args) => report("rpar calibrate", rpar_editor::cmd_track::calibrate(&args)),
+        #[cfg(feature = "tracker-markercube")]
+        Command::Register(args) => report("rpar register", rpar_editor::cmd_cell::register(&args, &registry)),
+        #[cfg(feature = "tracker-markercube")]
+        Command::CalibrateCube(args) => report("rpar calibrate-cube", rpar_editor::cmd_cell::calibrate_cube(&args, &registry)),
+        #[cfg(feature = "tracker-markercube")]
+        Command::CalibrateTip(args) => report("rpar calibrate-tip", rpar_editor::cmd_cell::calibrate_tip(&args, &registry)),
+        #[cfg(feature = "tracker-markercube")]
+        Command::Record(args) => report("rpar record", rpar_editor::cmd_cell::record(&args, &registry)),
         Command::Study(args) => match args.command {
             StudyCommand::Run(run) => report("rpar study run", rpar_editor::cmd_study::run(&run, registry)),
             StudyCommand::Report(r) => report("rpar study report", rpar_editor::cmd_study::report(&r)),

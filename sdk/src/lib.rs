@@ -24,6 +24,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod abi;
+pub mod cell;
 pub mod control;
 pub mod error;
 pub mod export;

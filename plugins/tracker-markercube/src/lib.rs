@@ -27,7 +27,7 @@
 //! |---|---|---|
 //! | `calib` | stereo calibration YAML | the synthetic BumbleBee2-like rig (only with `source=synthetic`) |
 //! | `cube` | cube model JSON | the default probe (`DICT_4X4_50`, ids 0–4, 50 mm on 60 mm, tip 150 mm) |
-//! | `source` | `synthetic`, `devices:L,R`, `sbs-device:N`, `video:LEFT,RIGHT`, `sbs-video:FILE`, `folders:LEFT_DIR,RIGHT_DIR`, `pair:LEFT.png,RIGHT.png` (one pair) | `synthetic` |
+//! | `source` | `synthetic`, `devices:L,R`, `sbs-device:N`, `video:LEFT,RIGHT`, `sbs-video:FILE`, `folders:LEFT_DIR,RIGHT_DIR`, `pair:LEFT.png,RIGHT.png` (one pair), `recording:DIR` (the `left/` and `right/` folders `rpar record` writes) | `synthetic` |
 //! | `registration` | stored `T_C_B` JSON ([`registration::Registration`]) | none (poses in C) |
 //! | `replay` | recorded probe motion in B, JSON ([`synthetic::ProbeRecording`]): `{"fps": 30, "tip_poses_b": [{"t": s, "position_mm": [x,y,z], "quaternion": [w,x,y,z]}, …]}`; rendered by the synthetic cameras at `T_C_T = T_C_B · T_B_tip · T_tip_T` at the recording's times (one frame per poll, looping; [`synthetic::RenderOptions::replay`]). Needs `source=synthetic` and `registration` | none (the built-in Lissajous sweep) |
 //! | `assets_root` | directory that relative paths of `calib`, `cube`, `registration`, `replay` and file sources are resolved against | the working directory |
@@ -55,6 +55,7 @@ pub mod calibration;
 pub mod camera;
 pub mod charuco;
 pub mod cli;
+pub mod commands;
 pub mod commission;
 pub mod cube;
 pub mod detect;
@@ -125,8 +126,22 @@ fn config_path(cfg: &ProviderConfig, value: &str) -> PathBuf {
     }
 }
 
-/// Builds the tracker from provider configuration keys (see the crate docs).
-pub fn create_tracker(cfg: &ProviderConfig) -> Result<MarkerCubeTracker, MarkerCubeError> {
+/// What the provider configuration keys `calib`, `cube`, `registration`,
+/// `replay` and `source` open (see the crate docs): the tracker's parts, and
+/// what the commissioning commands read their pairs from.
+pub struct ConfiguredParts {
+    /// The stereo calibration.
+    pub rig: StereoRig,
+    /// The cube model.
+    pub cube: CubeModel,
+    /// The stored registration, if any.
+    pub registration: Option<registration::Registration>,
+    /// The image source.
+    pub source: Box<dyn sources::StereoSource>,
+}
+
+/// Opens the parts named by the provider configuration `cfg`.
+pub fn configured_parts(cfg: &ProviderConfig) -> Result<ConfiguredParts, MarkerCubeError> {
     use sources::{Capture, CaptureSpec, ImagePairFolders, StereoSource, SyntheticSource};
     let source_spec = cfg.get("source").unwrap_or("synthetic");
     let rig = match cfg.get("calib") {
@@ -199,13 +214,23 @@ pub fn create_tracker(cfg: &ProviderConfig) -> Result<MarkerCubeTracker, MarkerC
             let (a, b) = split2(v, "pair")?;
             Box::new(ImagePairFolders::pair(&config_path(cfg, &a), &config_path(cfg, &b)))
         }
+        Some(("recording", v)) => {
+            let dir = config_path(cfg, v);
+            Box::new(ImagePairFolders::open(&dir.join("left"), &dir.join("right"))?)
+        }
         _ => {
             return Err(MarkerCubeError::Invalid {
                 what: "provider config",
-                reason: format!("unknown source {source_spec:?} (synthetic, devices:L,R, sbs-device:N, video:L,R, sbs-video:F, folders:L,R, pair:L,R)"),
+                reason: format!("unknown source {source_spec:?} (synthetic, devices:L,R, sbs-device:N, video:L,R, sbs-video:F, folders:L,R, pair:L,R, recording:DIR)"),
             });
         }
     };
+    Ok(ConfiguredParts { rig, cube, registration, source })
+}
+
+/// Builds the tracker from provider configuration keys (see the crate docs).
+pub fn create_tracker(cfg: &ProviderConfig) -> Result<MarkerCubeTracker, MarkerCubeError> {
+    let ConfiguredParts { rig, cube, registration, source } = configured_parts(cfg)?;
     let mut t = MarkerCubeTracker::new(rig, cube, source)?;
     t.set_registration(registration);
     match cfg.get("filter") {

@@ -25,6 +25,13 @@ pub struct Fiducial {
     pub t_m_b: Pose,
 }
 
+impl From<&rpar_sdk::cell::CellFiducial> for Fiducial {
+    /// The fiducial of a cell file (mm, placement in B) in this crate's units.
+    fn from(f: &rpar_sdk::cell::CellFiducial) -> Self {
+        Self { id: f.id, side_m: f.side_mm * 1e-3, t_m_b: f.t_m_b() }
+    }
+}
+
 /// The stored camera-to-base registration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Registration {
