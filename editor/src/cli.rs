@@ -110,6 +110,10 @@ pub struct EditArgs {
     /// `--tracker-option source=devices:0,1 --tracker-option calib=stereo.yaml`.
     #[arg(long = "tracker-option", value_name = "KEY=VALUE")]
     pub tracker_options: Vec<String>,
+    /// Track with the tracker and camera of this cell file and use its robot
+    /// (default: the opened task's `cell`, if it names one).
+    #[arg(long, value_name = "cell.ron")]
+    pub cell: Option<PathBuf>,
 }
 
 /// The tracker of the default run, as data: `assets/tracking/default-tracker.ron`
@@ -133,22 +137,49 @@ pub fn default_tracker(assets_root: &std::path::Path, registry: &Registry) -> Re
     Ok(Some(sel))
 }
 
+/// The cell file a task names (`cell: "…"`, relative to the task), if the
+/// task parses; a task that does not is reported by the session that opens it.
+fn task_cell(task: &std::path::Path) -> Option<PathBuf> {
+    let text = std::fs::read_to_string(task).ok()?;
+    let file: rpar_pipeline::plan::task::TaskFile = ron::from_str(&text).ok()?;
+    rpar_pipeline::plan::task_cell_path(&file, &task.display().to_string())
+}
+
 /// The provider selection of `rpar edit`: `--use` ids; the tracker from
 /// `--virtual-probe` (`tracker/virtual`), `--use tracker/…` with
-/// `--tracker-option`s, or the default run's tracker ([`default_tracker`]).
+/// `--tracker-option`s, the cell's (`--cell`, or the task's `cell`; its
+/// robot too unless `--use robot/…`), or the default run's tracker ([`default_tracker`]).
 pub fn edit_selection(args: &EditArgs, assets_root: &std::path::Path, registry: &Registry) -> Result<Selection, String> {
     let mut selection = selection_from(&args.providers).map_err(|e| e.to_string())?;
+    let cell_file = args.cell.clone().or_else(|| edit_task(args, assets_root).and_then(|t| task_cell(&t)));
+    let cell = match &cell_file {
+        Some(f) => {
+            let cell = rpar_sdk::cell::Cell::load(f).map_err(|e| e.to_string())?;
+            let tracker = cell.tracker_for(f, registry).map_err(|e| e.to_string())?;
+            if let Some(robot) = &cell.robot
+                && !args.providers.iter().any(|p| p.starts_with("robot/"))
+            {
+                selection = selection.select(robot, ProviderConfig::default()).map_err(|e| e.to_string())?;
+            }
+            Some(tracker)
+        }
+        None => None,
+    };
     let chosen = args.providers.iter().find(|p| p.starts_with("tracker/")).cloned();
     let mut options = ProviderConfig::default();
     for kv in &args.tracker_options {
         let (k, v) = kv.split_once('=').ok_or_else(|| format!("--tracker-option {kv:?}: expected KEY=VALUE"))?;
         options = options.with(k, v);
     }
-    let (id, options) = match (args.virtual_probe, chosen) {
-        (true, _) => ("tracker/virtual".to_owned(), options),
-        (false, Some(id)) => (id, options),
-        (false, None) if !args.tracker_options.is_empty() => return Err("--tracker-option needs a tracker: pass --use tracker/… too".into()),
-        (false, None) => match default_tracker(assets_root, registry)? {
+    let (id, options) = match (args.virtual_probe, chosen, cell) {
+        (true, _, _) => ("tracker/virtual".to_owned(), options),
+        (false, Some(id), _) => (id, options),
+        (false, None, Some(mut sel)) => {
+            sel.config.options.extend(options.options);
+            (sel.id, sel.config)
+        }
+        (false, None, None) if !args.tracker_options.is_empty() => return Err("--tracker-option needs a tracker: pass --use tracker/… too".into()),
+        (false, None, None) => match default_tracker(assets_root, registry)? {
             Some(sel) => (sel.id, sel.config),
             None => return Ok(selection),
         },

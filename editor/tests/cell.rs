@@ -163,3 +163,63 @@ fn a_broken_cell_file_is_refused_with_its_position() {
     assert!(!ok && err.contains("is not registered") && err.contains("tracker/stereo-marker-cube"), "{err}");
     assert_eq!(std::fs::read_to_string(&cell).expect("cell"), "(tracker: (id: \"tracker/no-such-tracker\"))", "a refused cell is left as it was");
 }
+
+fn assets() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets")
+}
+
+#[test]
+fn the_demo_cell_runs_the_tracker_of_the_default_run() {
+    use rpar_editor::cli::{EditArgs, edit_selection};
+    use rpar_sdk::ProviderKind;
+    use rpar_sdk::registry::TrackerKind;
+    let registry = rpar_builtins::builtin_registry(&assets());
+    let args = EditArgs { cell: Some(assets().join("cells/demo/cell.ron")), no_task: true, ..EditArgs::default() };
+    let selection = edit_selection(&args, &assets(), &registry).expect("selection");
+    let tracker = selection.get(ProviderKind::Tracker).expect("tracker selected").clone();
+    assert_eq!(tracker.id, "tracker/stereo-marker-cube");
+    assert_eq!(selection.get(ProviderKind::Robot).map(|r| r.id.as_str()), Some("robot/scorbot-er7"));
+    // Relative paths resolve against the cell's folder: the replay runs through the real tracker.
+    let mut t = registry.create::<TrackerKind>(&tracker.id, &tracker.config).expect("tracker from the cell");
+    let mut fresh = 0;
+    for k in 0..8 {
+        if t.poll(k as f64 / 30.0).expect("poll").is_some_and(|p| !p.stale) {
+            fresh += 1;
+        }
+    }
+    assert!(fresh >= 6, "the replayed probe is tracked ({fresh} of 8 frames)");
+    // --virtual-probe and --use tracker/… still win over the cell.
+    let args = EditArgs { cell: Some(assets().join("cells/demo/cell.ron")), no_task: true, virtual_probe: true, ..EditArgs::default() };
+    let sel = edit_selection(&args, &assets(), &registry).expect("selection");
+    assert_eq!(sel.get(ProviderKind::Tracker).map(|t| t.id.as_str()), Some("tracker/virtual"));
+}
+
+#[test]
+fn a_task_names_its_cell_and_must_share_its_robot() {
+    use rpar_pipeline::plan::{PlanFailure, Planner};
+    let registry = rpar_builtins::builtin_registry(&assets());
+    let dir = scratch("cell-task");
+    let task = std::fs::read_to_string(assets().join("tasks/case1-pick-and-place.ron")).expect("case I");
+    let at = task.find("robot:").expect("robot field");
+    let cell = assets().join("cells/demo/cell.ron");
+    let with_cell = format!("{}cell: Some({:?}),\n    {}", &task[..at], cell.display().to_string(), &task[at..]);
+    std::fs::write(dir.join("task.ron"), &with_cell).expect("write");
+    Planner::from_task(&dir.join("task.ron"), &registry).expect("a task in the demo cell loads");
+    // The editor opening that task tracks with the cell's tracker.
+    let args = rpar_editor::cli::EditArgs { task: Some(dir.join("task.ron")), ..Default::default() };
+    let sel = rpar_editor::cli::edit_selection(&args, &assets(), &registry).expect("selection");
+    let tracker = sel.get(rpar_sdk::ProviderKind::Tracker).expect("tracker");
+    assert_eq!(tracker.config.get("assets_root"), Some(cell.parent().expect("dir").display().to_string().as_str()));
+    // A cell of another robot is refused where the task names it.
+    let other = dir.join("ur5-cell.ron");
+    std::fs::write(&other, "Cell(robot: Some(\"robot/ur5\"), tracker: (id: \"tracker/virtual\"))").expect("write");
+    let mismatched = format!("{}cell: Some(\"ur5-cell.ron\"),\n    {}", &task[..at], &task[at..]);
+    std::fs::write(dir.join("mismatch.ron"), &mismatched).expect("write");
+    match Planner::from_task(&dir.join("mismatch.ron"), &registry) {
+        Err(PlanFailure::TaskSyntax { message, line, .. }) => {
+            assert!(message.contains("robot/ur5") && message.contains("robot/scorbot-er7"), "{message}");
+            assert!(line > 1, "points at the cell field");
+        }
+        other => panic!("expected a refusal, got {:?}", other.map(|_| ())),
+    }
+}

@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 pub use artifacts::{run_plan, run_plan_with, run_planner};
 pub use context::{InfeasibleStretch, PlanContext, Replan, TaskSettings};
 pub use failure::PlanFailure;
-pub use planner::Planner;
+pub use planner::{Planner, task_cell_path};
 pub use report::{AttemptReport, ChecksReport, ExecutionIssueReport, ExecutionReport, HaltReport, IssueReport, KappaRow, PlanReport, SimSummary, TuningSummary, reason_text};
 
 pub(crate) use context::segment_of;

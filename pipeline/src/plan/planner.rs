@@ -32,6 +32,24 @@ pub struct Planner {
 }
 
 
+/// The cell file a task names, resolved against the task's folder.
+pub fn task_cell_path(task: &TaskFile, task_file: &str) -> Option<std::path::PathBuf> {
+    let dir = Path::new(task_file).parent().unwrap_or(Path::new(""));
+    task.cell.as_ref().map(|c| dir.join(c))
+}
+
+/// A task's cell must load and stand the task's robot.
+fn check_cell(t: &TaskFile, text: &str, file: &str) -> Result<(), PlanFailure> {
+    let Some(path) = task_cell_path(t, file) else { return Ok(()) };
+    let (line, column) = text.find("cell").map(|o| line_col(text, o)).unwrap_or((1, 1));
+    let bad = |message: String| PlanFailure::TaskSyntax { file: file.to_owned(), line, column, message };
+    let cell = rpar_sdk::cell::Cell::load(&path).map_err(|e| bad(format!("cell: {e}")))?;
+    match &cell.robot {
+        Some(r) if *r != t.robot => Err(bad(format!("the cell {} stands {r}, but the task plans for {}", path.display(), t.robot))),
+        _ => Ok(()),
+    }
+}
+
 impl Planner {
     /// Reads and validates a task file, creates its providers from
     /// `registry` by id, loads the mode section and replays the events.
@@ -59,6 +77,7 @@ impl Planner {
             column: e.span.start.col,
             message: e.code.to_string(),
         })?;
+        check_cell(&t, text, file)?;
         apply_overrides(&mut t, overrides, registry);
         let prov = |what: &'static str| move |e: rpar_sdk::RegistryError| PlanFailure::Provider { file: file.to_owned(), what, message: e.to_string() };
         let robot: Arc<dyn RobotModel> = Arc::from(registry.create::<RobotKind>(&t.robot, &config(&t.robot_options)).map_err(prov("robot"))?);

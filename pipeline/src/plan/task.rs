@@ -143,6 +143,10 @@ pub struct TaskFile {
     /// Robot provider options.
     #[serde(default)]
     pub robot_options: BTreeMap<String, String>,
+    /// The cell this task runs in (`cell.ron`, relative to the task file):
+    /// `rpar edit` tracks with its tracker; its robot must be the task's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell: Option<std::path::PathBuf>,
     /// Interaction mode provider id (e.g. `mode/pick-and-place`).
     pub mode: String,
     /// Mode provider options.
