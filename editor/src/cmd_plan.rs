@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use rpar_pipeline::plan::run_plan_with;
 use rpar_pipeline::{ExportMeta, export_file};
 use rpar_sdk::{ProviderKind, Registry};
 
@@ -21,6 +20,10 @@ pub struct PlanArgs {
     /// Option of a provider, `KIND:KEY=VALUE` (repeatable), e.g. `--option robot:path=robot.urdf`.
     #[arg(long = "option", value_name = "KIND:KEY=VALUE")]
     pub options: Vec<String>,
+    /// Also write programs whose controller calibration is a shipped
+    /// placeholder (the task's `plan.allow_placeholder_calibration`).
+    #[arg(long)]
+    pub allow_placeholder_calibration: bool,
 }
 
 /// The providers `--use` and `--option` choose over the task's.
@@ -56,7 +59,9 @@ fn overrides(args: &PlanArgs, registry: &Registry) -> Result<rpar_sdk::Selection
 /// Runs `rpar plan`: the report's summary on success (files are in `--out`),
 /// or what failed. A failed check still writes `report.json`.
 pub fn run_plan_command(args: &PlanArgs, registry: &Registry) -> Result<String, String> {
-    let report = run_plan_with(&args.task, &args.out, registry, &overrides(args, registry)?).map_err(|e| e.to_string())?;
+    let mut planner = rpar_pipeline::plan::Planner::from_task_with(&args.task, registry, &overrides(args, registry)?).map_err(|e| e.to_string())?;
+    planner.task.plan.allow_placeholder_calibration |= args.allow_placeholder_calibration;
+    let report = rpar_pipeline::plan::run_planner(&planner, &args.out).map_err(|e| e.to_string())?;
     let mut text = format!(
         "{}: checks {}, duration {}, time-optimal {}, lower bound {}, energy {}",
         report.task,
@@ -74,6 +79,9 @@ pub fn run_plan_command(args: &PlanArgs, registry: &Registry) -> Result<String, 
     }
     if let Some(e) = &report.execution {
         text += &format!("\nexecution: {}", e.summary);
+    }
+    for skipped in &report.programs_skipped {
+        text += &format!("\nnot written: {skipped}");
     }
     text += &format!("\nwritten to {}", args.out.display());
     Ok(text)
@@ -106,6 +114,10 @@ pub struct ExportArgs {
     /// Output file; nothing is written when any check fails.
     #[arg(long)]
     pub out: PathBuf,
+    /// Write the program even when the robot's controller calibration is a
+    /// shipped placeholder (the program then must not run on a robot).
+    #[arg(long)]
+    pub allow_placeholder_calibration: bool,
 }
 
 /// Runs `rpar export`.
@@ -119,6 +131,7 @@ pub fn run_export_command(args: &ExportArgs, registry: &Registry) -> Result<Stri
         kappa_tau: args.kappa_tau,
         kappa_v: args.kappa_v,
         date: None,
+        allow_placeholder_calibration: args.allow_placeholder_calibration,
     };
     let s = export_file(&*robot, &args.trajectory, &args.format, args.period, &meta, &args.out)
         .map_err(|e| e.to_string())?;

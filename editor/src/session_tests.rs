@@ -207,7 +207,10 @@ fn a_full_pick_and_place_session() {
     let robot = h.app.world().resource::<crate::Providers>().robot().unwrap();
     let format = robot.exporters().first().map(|e| e.format().to_owned()).expect("the robot has an exporter");
     let program = h.dir.join("program.acl");
-    let meta = rpar_pipeline::ExportMeta::default();
+    // The shipped ACL calibration is a placeholder: refused unless allowed.
+    let refused = crate::planning_panels::export_current(&outcome, robot.as_ref(), &format, &program, 0.01, &rpar_pipeline::ExportMeta::default());
+    assert!(refused.is_err_and(|e| e.contains("placeholder")) && !program.exists());
+    let meta = rpar_pipeline::ExportMeta { allow_placeholder_calibration: true, ..Default::default() };
     let report = crate::planning_panels::export_current(&outcome, robot.as_ref(), &format, &program, 0.01, &meta).unwrap();
     assert_eq!(report.path, program);
     assert_eq!(report.samples, (traj.duration / 0.01).ceil() as usize + 1, "{report:?}");

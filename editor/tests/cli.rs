@@ -430,16 +430,23 @@ mod pipeline {
         assert!(report["duration_s"].as_f64().is_some_and(|d| d > 0.0));
 
         let program = out.join("exported.acl");
-        let run = rpar()
-            .args(["export", "--robot", "scorbot-er7", "--format", "acl", "--trajectory"])
-            .arg(out.join("trajectory.json"))
-            .arg("--out")
-            .arg(&program)
-            .output()
-            .expect("run rpar");
+        let export = |allow: bool| {
+            let mut cmd = rpar();
+            cmd.args(["export", "--robot", "scorbot-er7", "--format", "acl", "--trajectory"]).arg(out.join("trajectory.json")).arg("--out").arg(&program);
+            if allow {
+                cmd.arg("--allow-placeholder-calibration");
+            }
+            cmd.output().expect("run rpar")
+        };
+        // The shipped encoder calibration is a placeholder: refused, nothing written, the way out named.
+        let run = export(false);
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(!run.status.success() && err.contains("acl-calibration.ron") && err.contains("--allow-placeholder-calibration"), "{err}");
+        assert!(!program.exists());
+        let run = export(true);
         assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
         let text = std::fs::read_to_string(&program).expect("program written");
-        assert!(text.contains("DIMP") && text.contains("MOVES"), "{text}");
+        assert!(text.contains("DIMP") && text.contains("MOVES") && text.contains("PLACEHOLDER ENCODER CALIBRATION"), "{text}");
     }
 
     #[test]

@@ -32,6 +32,9 @@ pub struct ExportMeta {
     pub kappa_v: Option<f64>,
     /// The date line (e.g. `2012-06-01`); `None`: today (UTC).
     pub date: Option<String>,
+    /// Write even with a placeholder controller calibration
+    /// ([`ExportRequest::allow_placeholder_calibration`]).
+    pub allow_placeholder_calibration: bool,
 }
 
 impl ExportMeta {
@@ -107,6 +110,7 @@ pub fn export_samples(
         qd: samples.qd(),
         limits: robot.limits(),
         header: &header,
+        allow_placeholder_calibration: meta.allow_placeholder_calibration,
     };
     let mut buf = Vec::new();
     ex.export(&req, &mut buf).map_err(|source| ExportCommandError::Export { format: format.to_owned(), source })?;

@@ -23,7 +23,7 @@ fn golden(name: &str, text: &str) {
 }
 
 fn meta() -> ExportMeta {
-    ExportMeta { kappa_tau: Some(0.631), kappa_v: Some(2.51), date: Some("2012-06-01".into()) }
+    ExportMeta { kappa_tau: Some(0.631), kappa_v: Some(2.51), date: Some("2012-06-01".into()), allow_placeholder_calibration: true }
 }
 
 fn samples() -> TimeSampled {
@@ -91,6 +91,14 @@ fn export_file_writes_acl_from_an_optimiser_trajectory_file() {
     let text = std::fs::read_to_string(&out).unwrap();
     assert!(text.starts_with("* ACL program"), "{}", &text[..80]);
     assert!(text.contains("DIMP TRJ[51]") && text.contains("MOVES TRJ 1 51 50") && text.contains("* kappa_tau: 0.631, kappa_v: 2.51"));
+    // Without the explicit allowance the shipped placeholder calibration is refused and nothing is written.
+    let refused = dir.join("refused.acl");
+    let strict = ExportMeta { allow_placeholder_calibration: false, ..meta() };
+    match export_file(&scorbot(), &input, "acl", 0.01, &strict, &refused) {
+        Err(ExportCommandError::Export { source: ExportError::PlaceholderCalibration { format, .. }, .. }) => assert_eq!(format, "acl"),
+        other => panic!("expected the placeholder refusal, got {:?}", other.map(|s| s.bytes)),
+    }
+    assert!(!refused.exists());
 }
 
 #[test]

@@ -55,9 +55,16 @@ fn case1_six_points_plans_checks_optimises_and_simulates() {
     let t_ok = tuning.duration_s.expect("duration");
     assert!(sim.steps as f64 * 0.01 >= t_ok - 0.011, "{} steps for {t_ok} s", sim.steps);
     assert_eq!(report.kappa_table.len(), 5);
-    for f in ["report.json", "joint_path.json", "trajectory.csv", "program.acl", "b.svg", "tau.svg", "qd.svg", "path_xy.svg"] {
+    for f in ["report.json", "joint_path.json", "trajectory.csv", "program.src", "b.svg", "tau.svg", "qd.svg", "path_xy.svg"] {
         assert!(dir.join(f).exists(), "{f} missing; files: {:?}", report.files);
     }
+    // The Scorbot's ACL encoder calibration is the shipped placeholder: no program.acl, and the report says why.
+    assert!(!dir.join("program.acl").exists());
+    assert!(
+        report.programs_skipped.len() == 1 && report.programs_skipped[0].starts_with("program.acl: cannot export acl: the encoder calibration"),
+        "{:?}",
+        report.programs_skipped
+    );
     let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).expect("read")).expect("json");
     assert_eq!(json["checks"]["passed"], true);
     assert_eq!(json["simulation"]["completed"], true);

@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use rpar_pipeline::plan::{repo_assets_root, run_plan};
+use rpar_pipeline::plan::{Planner, repo_assets_root, run_planner};
 
 fn task(name: &str) -> PathBuf {
     repo_assets_root().join("tasks").join(name)
@@ -19,7 +19,11 @@ fn out(name: &str) -> PathBuf {
 
 fn case(file: &str) {
     let dir = out(file);
-    let report = run_plan(&task(file), &dir, &rpar_builtins::builtin_registry(&repo_assets_root())).unwrap_or_else(|e| panic!("{file}: {e}"));
+    // The programs are written although the Scorbot's ACL calibration is the shipped placeholder.
+    let mut planner = Planner::from_task_with(&task(file), &rpar_builtins::builtin_registry(&repo_assets_root()), &Default::default()).unwrap_or_else(|e| panic!("{file}: {e}"));
+    planner.task.plan.allow_placeholder_calibration = true;
+    let report = run_planner(&planner, &dir).unwrap_or_else(|e| panic!("{file}: {e}"));
+    assert!(report.programs_skipped.is_empty(), "{:?}", report.programs_skipped);
     assert!(report.providers.iter().any(|p| p == "mode/path-following"), "{:?}", report.providers);
     // Collision-free against the CFV and the obstacles, reachable on one IK branch.
     assert!(report.checks.passed, "{file}: {:?}", report.checks.issues);

@@ -344,6 +344,17 @@ pub enum ExportError {
     /// The trajectory cannot be expressed in this format.
     #[error("cannot export: {0}")]
     Unsupported(String),
+    /// The controller calibration the format needs is still the shipped
+    /// placeholder; nothing was written.
+    #[error("cannot export {format}: {what} is a placeholder, not your controller's values: {hint}")]
+    PlaceholderCalibration {
+        /// The format (e.g. `acl`).
+        format: String,
+        /// Which calibration, and where it is read from.
+        what: String,
+        /// How to fill it in.
+        hint: String,
+    },
     /// Writing failed.
     #[error("write failed: {0}")]
     Io(#[from] std::io::Error),

@@ -21,6 +21,10 @@ pub struct ExportRequest<'a> {
     pub limits: &'a Limits,
     /// Free-form header lines (κ, duration, date, …).
     pub header: &'a [String],
+    /// Write even when the exporter's controller calibration is a shipped
+    /// placeholder ([`ExportError::PlaceholderCalibration`] otherwise): the
+    /// program then sends the real robot to wrong positions.
+    pub allow_placeholder_calibration: bool,
 }
 
 /// Writes a time-sampled joint trajectory in one controller language.
@@ -43,7 +47,7 @@ pub struct ExportRequest<'a> {
 ///
 /// let q = JointTable::from_rows(&[[0.0], [0.1]]).unwrap();
 /// let limits = Limits::new(vec![JointLimit::symmetric((-1.0, 1.0), 1.0, 1.0)]).unwrap();
-/// let req = ExportRequest { robot: "r", period: 0.01, q: &q, qd: &q, limits: &limits, header: &[] };
+/// let req = ExportRequest { robot: "r", period: 0.01, q: &q, qd: &q, limits: &limits, header: &[], allow_placeholder_calibration: false };
 /// let mut buf = Vec::new();
 /// Plain.export(&req, &mut buf).unwrap();
 /// assert_eq!(String::from_utf8(buf).unwrap(), "[0.0]\n[0.1]\n");

@@ -100,6 +100,8 @@ pub struct ExportPanel {
     pub period: Option<f64>,
     /// The last export's result.
     pub last: Option<Result<String, String>>,
+    /// Write programs with a placeholder controller calibration (unchecked by default).
+    pub allow_placeholder_calibration: bool,
 }
 
 /// `path` with its extension replaced by `ext` (keeps the folder and stem).
@@ -159,6 +161,8 @@ pub fn export_panel(
             }
             ui.end_row();
         });
+        ui.checkbox(&mut panel.allow_placeholder_calibration, "allow a placeholder controller calibration")
+            .on_hover_text("write the program even when the robot's calibration (e.g. the ACL encoder counts) is still the shipped placeholder: such a program must not run on a real robot");
         let shown = shown_plan(&state);
         let current = match shown {
             ShownPlan::Current(o) if o.trajectory().is_some() => Some(o),
@@ -178,6 +182,7 @@ pub fn export_panel(
                     kappa_tau: es.session.as_ref().map(|s| s.task.plan.kappa_tau),
                     kappa_v: es.session.as_ref().map(|s| s.task.plan.kappa_v),
                     date: None,
+                    allow_placeholder_calibration: panel.allow_placeholder_calibration,
                 };
                 let path = PathBuf::from(panel.path.trim());
                 panel.last = Some(export_current(o, robot.as_ref(), &panel.format, &path, period, &meta).map(|r| r.to_string()));
@@ -208,7 +213,7 @@ mod tests {
         let traj = o.trajectory().expect("the task plans");
         let dir = std::env::temp_dir().join(format!("rpar-export-panel-{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("temp dir");
-        let meta = ExportMeta { kappa_tau: Some(0.631), kappa_v: Some(2.51), date: Some("2012-06-01".into()) };
+        let meta = ExportMeta { kappa_tau: Some(0.631), kappa_v: Some(2.51), date: Some("2012-06-01".into()), allow_placeholder_calibration: false };
         let csv = dir.join("t.csv");
         let r = export_current(&o, robot, "csv", &csv, 0.01, &meta).expect("csv export");
         assert_eq!(r.samples, (traj.duration / 0.01 - 1e-9).ceil() as usize + 1);

@@ -55,9 +55,7 @@ pub fn run_plan(task_path: &Path, out_dir: &Path, registry: &Registry) -> Result
 /// [`run_plan`] with providers chosen over the task's (see
 /// [`Planner::from_task_str_with`]).
 pub fn run_plan_with(task_path: &Path, out_dir: &Path, registry: &Registry, overrides: &Selection) -> Result<PlanReport, PlanFailure> {
-    let file = task_path.display().to_string();
-    let text = std::fs::read_to_string(task_path).map_err(|source| PlanFailure::Io { path: file.clone(), source })?;
-    let planner = Planner::from_task_str_with(&text, &file, registry, overrides)?;
+    let planner = Planner::from_task_with(task_path, registry, overrides)?;
     run_planner(&planner, out_dir)
 }
 
@@ -157,12 +155,23 @@ pub fn run_planner(planner: &Planner, out_dir: &Path) -> Result<PlanReport, Plan
     write(out_dir, "joint_path.json", &serde_json::to_vec(jp).map_err(|e| stage("joint-path")(&e))?, &mut files)?;
     write(out_dir, "trajectory.json", &serde_json::to_vec(traj).map_err(|e| stage("export")(&e))?, &mut files)?;
     let samples = crate::resample::resample(&program, planner.task.plan.period_s).map_err(|e| stage("export")(&e))?;
-    let meta = crate::command::ExportMeta { kappa_tau: report.program_kappa_tau, kappa_v: Some(report.kappa.1), date: None };
+    let meta = crate::command::ExportMeta {
+        kappa_tau: report.program_kappa_tau,
+        kappa_v: Some(report.kappa.1),
+        date: None,
+        allow_placeholder_calibration: planner.task.plan.allow_placeholder_calibration,
+    };
     for ex in crate::export::exporters_for(robot) {
         let mut buf = Vec::new();
-        crate::command::export_samples(robot, &samples, ex.format(), &meta, &mut buf).map_err(|e| stage("export")(&e))?;
         let name = if ex.format() == "csv" { "trajectory.csv".to_owned() } else { format!("program.{}", ex.file_extension()) };
         let name = if ex.format() == "json" { "trajectory_sampled.json".to_owned() } else { name };
+        match crate::command::export_samples(robot, &samples, ex.format(), &meta, &mut buf) {
+            Err(crate::error::ExportCommandError::Export { source: e @ rpar_sdk::ExportError::PlaceholderCalibration { .. }, .. }) => {
+                report.programs_skipped.push(format!("{name}: {e}"));
+                continue;
+            }
+            other => other.map_err(|e| stage("export")(&e))?,
+        };
         write(out_dir, &name, &buf, &mut files)?;
     }
     // Plots (Fig. 4.6, 4.8).

@@ -59,6 +59,14 @@ impl Planner {
         Self::from_task_str(&text, &file, registry)
     }
 
+    /// [`from_task`](Self::from_task) with providers chosen over the task's
+    /// (see [`from_task_str_with`](Self::from_task_str_with)).
+    pub fn from_task_with(task_path: &Path, registry: &Registry, overrides: &Selection) -> Result<Self, PlanFailure> {
+        let file = task_path.display().to_string();
+        let text = std::fs::read_to_string(task_path).map_err(|source| PlanFailure::Io { path: file.clone(), source })?;
+        Self::from_task_str_with(&text, &file, registry, overrides)
+    }
+
     /// As [`from_task`](Self::from_task), from the file's text (`file`
     /// names it in errors).
     pub fn from_task_str(text: &str, file: &str, registry: &Registry) -> Result<Self, PlanFailure> {

@@ -292,6 +292,9 @@ pub struct PlanReport {
     pub kappa_table: Vec<KappaRow>,
     /// Files written (relative to the output folder).
     pub files: Vec<String>,
+    /// Programs not written, with the reason (a placeholder controller calibration).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub programs_skipped: Vec<String>,
     /// Figures the mode reports through
     /// [`InteractionMode::report_metrics`] (e.g. `tracking_mean_mm` of a
     /// traced curve against the task's ground truth).

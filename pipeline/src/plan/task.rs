@@ -86,11 +86,15 @@ pub struct PlanSettings {
     pub ladder: bool,
     /// Export / control period (s).
     pub period_s: f64,
+    /// Also write programs whose controller calibration is a shipped
+    /// placeholder (e.g. the Scorbot's ACL encoder counts); off: such a
+    /// program is not written and the report says why.
+    pub allow_placeholder_calibration: bool,
 }
 
 impl Default for PlanSettings {
     fn default() -> Self {
-        Self { segments: 200, kappa_tau: 0.631, kappa_v: 2.51, ladder: true, period_s: 0.01 }
+        Self { segments: 200, kappa_tau: 0.631, kappa_v: 2.51, ladder: true, period_s: 0.01, allow_placeholder_calibration: false }
     }
 }
 

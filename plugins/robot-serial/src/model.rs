@@ -118,10 +118,19 @@ impl SerialRobot {
         Self::from_dh(DhRobotFile::from_ron(text, file)?)
     }
 
-    /// Loads a `robot.ron`.
+    /// Loads a `robot.ron`; an `acl-calibration.ron` beside it
+    /// ([`crate::export::acl::CALIBRATION_FILE`]) replaces its `acl` section.
     pub fn load_ron(path: &Path) -> Result<Self, ModelError> {
         let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { path: path.to_owned(), source })?;
-        let mut robot = Self::from_ron_str(&text, &path.display().to_string())?;
+        let mut dh = DhRobotFile::from_ron(&text, &path.display().to_string())?;
+        let cal_path = path.with_file_name(crate::export::acl::CALIBRATION_FILE);
+        if cal_path.is_file() {
+            let cal_text = std::fs::read_to_string(&cal_path).map_err(|source| ModelError::Io { path: cal_path.clone(), source })?;
+            let name = cal_path.display().to_string();
+            let cal = crate::export::AclCalibrationFile::from_ron(&cal_text, &name)?;
+            dh.acl = Some(Box::new(cal.params(&name)));
+        }
+        let mut robot = Self::from_dh(dh)?;
         robot.file = Some(path.to_owned());
         Ok(robot)
     }

@@ -39,7 +39,7 @@ fn header() -> Vec<String> {
 
 fn export(ex: &dyn Exporter, robot: &dyn RobotModel, q: &JointTable, qd: &JointTable, period: f64) -> Result<String, ExportError> {
     let header = header();
-    let req = ExportRequest { robot: robot.name(), period, q, qd, limits: robot.limits(), header: &header };
+    let req = ExportRequest { robot: robot.name(), period, q, qd, limits: robot.limits(), header: &header, allow_placeholder_calibration: true };
     let mut buf = Vec::new();
     ex.export(&req, &mut buf)?;
     Ok(String::from_utf8(buf).expect("utf-8"))
@@ -140,7 +140,7 @@ fn acl_parses_back_to_the_same_counts() {
     assert_eq!(program.moves, (1, 41, 40), "0.40 s in hundredths");
     let params = robot.acl_params().expect("preset has an acl section").clone();
     let header = header();
-    let req = ExportRequest { robot: robot.name(), period, q: &q, qd: &qd, limits: robot.limits(), header: &header };
+    let req = ExportRequest { robot: robot.name(), period, q: &q, qd: &qd, limits: robot.limits(), header: &header, allow_placeholder_calibration: true };
     let expected = AclExporter::new(params.clone()).counts(&req).expect("counts");
     assert_eq!(program.counts, expected);
     // And the counts are the joint values to within half a count.
@@ -162,7 +162,7 @@ fn out_of_range_counts_are_an_error_and_nothing_is_written() {
     for format in ["acl", "krl", "rapid"] {
         let ex = exporter(&robot, format);
         let header = header();
-        let req = ExportRequest { robot: robot.name(), period: 0.1, q: &q, qd: &qd, limits: robot.limits(), header: &header };
+        let req = ExportRequest { robot: robot.name(), period: 0.1, q: &q, qd: &qd, limits: robot.limits(), header: &header, allow_placeholder_calibration: true };
         let mut buf = Vec::new();
         match ex.export(&req, &mut buf) {
             Err(ExportError::OutOfRange { sample: 3, joint: 1, .. }) => {}
@@ -176,7 +176,7 @@ fn out_of_range_counts_are_an_error_and_nothing_is_written() {
     params.axes[0].counts_per_rad = 1e12;
     let (q, qd) = samples(5, 3, 0.1);
     let header = header();
-    let req = ExportRequest { robot: robot.name(), period: 0.1, q: &q, qd: &qd, limits: robot.limits(), header: &header };
+    let req = ExportRequest { robot: robot.name(), period: 0.1, q: &q, qd: &qd, limits: robot.limits(), header: &header, allow_placeholder_calibration: true };
     let mut buf = Vec::new();
     assert!(AclExporter::new(params).export(&req, &mut buf).is_err());
     assert!(buf.is_empty());
@@ -190,7 +190,7 @@ fn malformed_requests_are_errors() {
     let header = header();
     let short = JointTable::zeros(2, 5);
     for (period, qd_table) in [(0.0, &qd), (f64::NAN, &qd), (0.1, &short)] {
-        let req = ExportRequest { robot: robot.name(), period, q: &q, qd: qd_table, limits: robot.limits(), header: &header };
+        let req = ExportRequest { robot: robot.name(), period, q: &q, qd: qd_table, limits: robot.limits(), header: &header, allow_placeholder_calibration: true };
         let mut buf = Vec::new();
         assert!(matches!(ex.export(&req, &mut buf), Err(ExportError::Unsupported(_))));
         assert!(buf.is_empty());
@@ -198,7 +198,7 @@ fn malformed_requests_are_errors() {
     let six = six_dof();
     let (q6, qd6) = samples(6, 3, 0.1);
     let mut buf = Vec::new();
-    let req = ExportRequest { robot: "x", period: 0.1, q: &q, qd: &qd, limits: robot.limits(), header: &header };
+    let req = ExportRequest { robot: "x", period: 0.1, q: &q, qd: &qd, limits: robot.limits(), header: &header, allow_placeholder_calibration: true };
     assert!(matches!(exporter(&six, "urscript").export(&req, &mut buf), Err(ExportError::Unsupported(_))), "5 joints for URScript");
     let _ = (q6, qd6);
 }
@@ -215,4 +215,71 @@ fn golden_files_for_every_robot_format() {
     let (q, qd) = samples(6, 6, 0.1);
     let text = export(exporter(&six, "urscript").as_ref(), &six, &q, &qd, 0.1).expect("urscript");
     check_golden("six.script", &text);
+}
+
+fn acl_request<'a>(robot: &'a SerialRobot, q: &'a JointTable, qd: &'a JointTable, header: &'a [String], allow: bool) -> ExportRequest<'a> {
+    ExportRequest { robot: robot.name(), period: 0.1, q, qd, limits: robot.limits(), header, allow_placeholder_calibration: allow }
+}
+
+#[test]
+fn the_shipped_acl_calibration_is_a_placeholder_and_refused_by_default() {
+    let robot = scorbot();
+    let params = robot.acl_params().expect("acl calibration");
+    assert!(params.placeholder);
+    assert!(params.origin.as_deref().is_some_and(|o| o.ends_with("scorbot-er7/acl-calibration.ron")), "{:?}", params.origin);
+    // The file's controller parameters give the counts per radian the exporter used before.
+    let per_rad: Vec<f64> = params.axes.iter().map(|a| a.counts_per_rad).collect();
+    for (got, want) in per_rad.iter().zip([5000.0, -5000.0, -5000.0, 4000.0, 4000.0]) {
+        assert!((got - want).abs() < 1e-2, "{per_rad:?}");
+    }
+    let (q, qd) = samples(5, 3, 0.1);
+    let header = header();
+    let ex = exporter(&robot, "acl");
+    let mut buf = Vec::new();
+    match ex.export(&acl_request(&robot, &q, &qd, &header, false), &mut buf) {
+        Err(e @ ExportError::PlaceholderCalibration { .. }) => {
+            let text = e.to_string();
+            assert!(text.contains("acl-calibration.ron") && text.contains("PAR 33") && text.contains("--allow-placeholder-calibration"), "{text}");
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+    assert!(buf.is_empty(), "nothing written");
+    ex.export(&acl_request(&robot, &q, &qd, &header, true), &mut buf).expect("allowed");
+    let text = String::from_utf8(buf).expect("utf-8");
+    assert!(text.contains("* WARNING: PLACEHOLDER ENCODER CALIBRATION"), "{text}");
+}
+
+#[test]
+fn a_filled_acl_calibration_file_exports_the_controllers_counts() {
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/robots/scorbot-er7");
+    let dir = std::env::temp_dir().join(format!("rpar-acl-cal-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    std::fs::copy(src.join("robot.ron"), dir.join("robot.ron")).expect("robot.ron");
+    let par = [8000.0, 7700.0, 7800.0, 6000.0, 6100.0];
+    std::fs::write(
+        dir.join("acl-calibration.ron"),
+        "AclCalibration(placeholder: false, counts_per_90deg: [8000, 7700, 7800, 6000, 6100], direction: [1, -1, -1, 1, -1], home_counts: [10, -7800, 5, 0, 3])",
+    )
+    .expect("write");
+    let robot = SerialRobot::load_ron(&dir.join("robot.ron")).expect("robot with a filled calibration");
+    let (q, qd) = samples(5, 3, 0.1);
+    let header = header();
+    let mut buf = Vec::new();
+    exporter(&robot, "acl").export(&acl_request(&robot, &q, &qd, &header, false), &mut buf).expect("a real calibration exports");
+    let text = String::from_utf8(buf).expect("utf-8");
+    assert!(!text.contains("PLACEHOLDER"));
+    let (dirs, home) = ([1.0, -1.0, -1.0, 1.0, -1.0], [10.0, -7800.0, 5.0, 0.0, 3.0]);
+    for axis in 0..5 {
+        let want = (home[axis] + dirs[axis] * par[axis] / std::f64::consts::FRAC_PI_2 * q.row(2)[axis]).round() as i64;
+        let line = format!("SETPV TRJ[3] {} {want}\n", axis + 1);
+        assert!(text.contains(&line), "missing {line:?} in\n{text}");
+    }
+    // A malformed file is refused where it is wrong.
+    std::fs::write(dir.join("acl-calibration.ron"), "AclCalibration(placeholder: false, counts_per_90deg: [8000, 7700, 7800, 6000, 6100], direction: [1, 2, -1, 1, 1], home_counts: [0, 0, 0, 0, 0])").expect("write");
+    let err = SerialRobot::load_ron(&dir.join("robot.ron")).expect_err("direction 2");
+    assert!(err.to_string().contains("acl-calibration.ron: direction") && err.to_string().contains("axis 2"), "{err}");
+    std::fs::write(dir.join("acl-calibration.ron"), "AclCalibration(placeholder: false, counts: [1])").expect("write");
+    let err = SerialRobot::load_ron(&dir.join("robot.ron")).expect_err("unknown field");
+    assert!(err.to_string().contains("acl-calibration.ron:1:"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

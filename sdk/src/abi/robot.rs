@@ -59,6 +59,7 @@ pub struct ExportCall {
     qd: JointTable,
     limits: Limits,
     header: Vec<String>,
+    allow_placeholder_calibration: bool,
 }
 
 /// An [`ExportError`] as data (`io::Error` travels as its message).
@@ -66,6 +67,7 @@ pub struct ExportCall {
 enum ExportFailure {
     OutOfRange { sample: usize, joint: usize, value: f64, lo: f64, hi: f64 },
     Unsupported(String),
+    PlaceholderCalibration { format: String, what: String, hint: String },
     Io(String),
     Plugin(PluginFault),
 }
@@ -75,6 +77,7 @@ impl From<ExportError> for ExportFailure {
         match e {
             ExportError::OutOfRange { sample, joint, value, lo, hi } => Self::OutOfRange { sample, joint, value, lo, hi },
             ExportError::Unsupported(m) => Self::Unsupported(m),
+            ExportError::PlaceholderCalibration { format, what, hint } => Self::PlaceholderCalibration { format, what, hint },
             ExportError::Io(e) => Self::Io(e.to_string()),
             ExportError::Plugin(f) => Self::Plugin(f),
         }
@@ -86,6 +89,7 @@ impl From<ExportFailure> for ExportError {
         match e {
             ExportFailure::OutOfRange { sample, joint, value, lo, hi } => Self::OutOfRange { sample, joint, value, lo, hi },
             ExportFailure::Unsupported(m) => Self::Unsupported(m),
+            ExportFailure::PlaceholderCalibration { format, what, hint } => Self::PlaceholderCalibration { format, what, hint },
             ExportFailure::Io(m) => Self::Io(std::io::Error::other(m)),
             ExportFailure::Plugin(f) => Self::Plugin(f),
         }
@@ -122,7 +126,15 @@ impl Serve for RobotServer {
                 let result: Result<Vec<u8>, ExportFailure> = match exporters.get(index as usize) {
                     None => Err(ExportFailure::Unsupported(format!("no exporter {index}"))),
                     Some(exporter) => {
-                        let request = ExportRequest { robot: &call.robot, period: call.period, q: &call.q, qd: &call.qd, limits: &call.limits, header: &call.header };
+                        let request = ExportRequest {
+                            robot: &call.robot,
+                            period: call.period,
+                            q: &call.q,
+                            qd: &call.qd,
+                            limits: &call.limits,
+                            header: &call.header,
+                            allow_placeholder_calibration: call.allow_placeholder_calibration,
+                        };
                         let mut out = Vec::new();
                         exporter.export(&request, &mut out).map(|()| out).map_err(ExportFailure::from)
                     }
@@ -433,6 +445,7 @@ impl Exporter for RemoteExporter {
             qd: request.qd.clone(),
             limits: request.limits.clone(),
             header: request.header.to_vec(),
+            allow_placeholder_calibration: request.allow_placeholder_calibration,
         };
         let bytes = self.robot.call::<Result<Vec<u8>, ExportFailure>>("export", &RobotCall::Export(self.index, call))?.map_err(ExportError::from)?;
         out.write_all(&bytes)?;

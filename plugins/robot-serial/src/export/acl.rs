@@ -57,6 +57,70 @@ pub struct AclParams {
     pub vector: String,
     /// Per-axis calibration, axis 1 first.
     pub axes: Vec<AclAxis>,
+    /// The values are the shipped placeholders, not a controller's: the
+    /// exporter refuses unless the request allows placeholders.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub placeholder: bool,
+    /// Where the values were read from (for messages).
+    #[serde(skip)]
+    pub origin: Option<String>,
+}
+
+/// The file of a robot folder the ACL encoder calibration is read from,
+/// beside `robot.ron` (it replaces the `acl` section of `robot.ron`).
+pub const CALIBRATION_FILE: &str = "acl-calibration.ron";
+
+/// `acl-calibration.ron`: the controller's own parameters, as a user reads
+/// them from controller A (see the Scorbot folder's file for the commands).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename = "AclCalibration", deny_unknown_fields)]
+pub struct AclCalibrationFile {
+    /// `true` while the values are not a controller's; set to `false` once filled in.
+    pub placeholder: bool,
+    /// Name of the position vector.
+    #[serde(default = "default_vector")]
+    pub vector: String,
+    /// PAR 33–37 (axes 1–5, …): encoder counts per 90° of each axis.
+    pub counts_per_90deg: Vec<f64>,
+    /// Per axis +1 when a positive joint angle of the D-H model gives increasing counts, −1 otherwise.
+    pub direction: Vec<f64>,
+    /// Per axis the encoder reading at q = 0 of the D-H model, after homing.
+    pub home_counts: Vec<f64>,
+}
+
+impl AclCalibrationFile {
+    /// Parses the file's text; `file` names it in errors.
+    pub fn from_ron(text: &str, file: &str) -> Result<Self, crate::error::ModelError> {
+        use crate::error::ModelError;
+        let cal: Self = ron::from_str(text).map_err(|e| ModelError::Ron { file: file.to_owned(), line: e.span.start.line, column: e.span.start.col, message: e.code.to_string() })?;
+        let invalid = |field: &str, message: String| ModelError::Invalid { location: format!("{file}: {field}"), message };
+        let n = cal.counts_per_90deg.len();
+        if cal.direction.len() != n || cal.home_counts.len() != n {
+            return Err(invalid("axes", format!("counts_per_90deg, direction and home_counts need one value per axis (got {n}, {}, {})", cal.direction.len(), cal.home_counts.len())));
+        }
+        if let Some(i) = cal.counts_per_90deg.iter().position(|c| !(c.is_finite() && *c > 0.0)) {
+            return Err(invalid("counts_per_90deg", format!("axis {} (PAR {}) must be finite and > 0", i + 1, 33 + i)));
+        }
+        if let Some(i) = cal.direction.iter().position(|d| *d != 1.0 && *d != -1.0) {
+            return Err(invalid("direction", format!("axis {} must be 1 or -1", i + 1)));
+        }
+        if let Some(i) = cal.home_counts.iter().position(|c| !c.is_finite()) {
+            return Err(invalid("home_counts", format!("axis {} must be finite", i + 1)));
+        }
+        Ok(cal)
+    }
+
+    /// The exporter's parameters: `counts_per_rad = direction · PAR / (π/2)`.
+    pub fn params(&self, origin: &str) -> AclParams {
+        let axes = self
+            .counts_per_90deg
+            .iter()
+            .zip(&self.direction)
+            .zip(&self.home_counts)
+            .map(|((c, d), h)| AclAxis { counts_per_rad: d * c / std::f64::consts::FRAC_PI_2, home_counts: *h })
+            .collect();
+        AclParams { vector: self.vector.clone(), axes, placeholder: self.placeholder, origin: Some(origin.to_owned()) }
+    }
 }
 
 fn default_vector() -> String {
@@ -146,11 +210,24 @@ impl Exporter for AclExporter {
     }
 
     fn export(&self, req: &ExportRequest<'_>, out: &mut dyn Write) -> Result<(), ExportError> {
+        if self.params.placeholder && !req.allow_placeholder_calibration {
+            let origin = self.params.origin.clone().unwrap_or_else(|| "the robot's acl section".into());
+            return Err(ExportError::PlaceholderCalibration {
+                format: "acl".into(),
+                what: format!("the encoder calibration ({origin})"),
+                hint: format!(
+                    "fill counts_per_90deg (PAR 33–37), direction and home_counts from your controller and set `placeholder: false`, or allow the placeholder explicitly (rpar export/plan --allow-placeholder-calibration) for a program that must not run on a robot"
+                ),
+            });
+        }
         let counts = self.counts(req)?;
         let v = &self.params.vector;
         let n = counts.len();
         let hundredths = ((duration(req) * 100.0).round() as i64).max(1);
         let mut s = header_comments(req, "*", "ACL program (Scorbot controller A)");
+        if self.params.placeholder {
+            s.push_str("* WARNING: PLACEHOLDER ENCODER CALIBRATION - DO NOT RUN ON A ROBOT\n");
+        }
         s.push_str("* joints in encoder counts; MOVES: equal time per segment\n");
         s.push_str(&format!("DIMP {v}[{n}]\n"));
         for (k, row) in counts.iter().enumerate() {

@@ -21,7 +21,7 @@ pub mod urscript;
 
 use rpar_sdk::{ExportError, ExportRequest, JointTable};
 
-pub use acl::{AclAxis, AclExporter, AclParams};
+pub use acl::{AclAxis, AclCalibrationFile, AclExporter, AclParams};
 pub use krl::KrlExporter;
 pub use rapid::RapidExporter;
 pub use urscript::UrScriptExporter;
