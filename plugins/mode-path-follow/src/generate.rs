@@ -59,9 +59,13 @@ fn trace_mm(gt: &GroundTruth, seed: u64) -> Vec<[f64; 3]> {
 /// to κ_τ = 40), §4.5.3 loop over κ_τ = 0.631, 2.51 and beyond the thesis
 /// ladder 10, 40 (case III completes only at κ_τ = 10).
 fn task(name: &str, mode_section: PathFollowSection) -> PathFollowTask {
+    // The case studies' cells replay the tracing hand through the synthetic cameras
+    // (assets/cells/case2/, case3/; the recordings come from tests/tracker_loop).
+    let case = name.split('-').next().unwrap_or(name);
     PathFollowTask {
         name: name.into(),
         robot: "robot/scorbot-er7".into(),
+        cell: Some(format!("../cells/{case}/cell.ron")),
         mode: "mode/path-following".into(),
         mode_options: BTreeMap::new(),
         interpolator: None,

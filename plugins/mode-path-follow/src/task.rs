@@ -86,6 +86,10 @@ pub struct PathFollowTask {
     pub name: String,
     /// Robot provider id, e.g. `robot/scorbot-er7`.
     pub robot: String,
+    /// The cell the task runs in (relative to the task file): `rpar edit`
+    /// tracks with its tracker (the case studies: a replay of the tracing hand).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell: Option<String>,
     /// Mode provider id (`mode/path-following`).
     pub mode: String,
     /// Mode options (none; the mode takes the session's robot and interpolator).
