@@ -145,13 +145,18 @@ fn task_cell(task: &std::path::Path) -> Option<PathBuf> {
     rpar_pipeline::plan::task_cell_path(&file, &task.display().to_string())
 }
 
+/// The cell file of `rpar edit`: `--cell`, else the opened task's `cell`.
+pub fn edit_cell(args: &EditArgs, assets_root: &std::path::Path) -> Option<PathBuf> {
+    args.cell.clone().or_else(|| edit_task(args, assets_root).and_then(|t| task_cell(&t)))
+}
+
 /// The provider selection of `rpar edit`: `--use` ids; the tracker from
 /// `--virtual-probe` (`tracker/virtual`), `--use tracker/…` with
 /// `--tracker-option`s, the cell's (`--cell`, or the task's `cell`; its
 /// robot too unless `--use robot/…`), or the default run's tracker ([`default_tracker`]).
 pub fn edit_selection(args: &EditArgs, assets_root: &std::path::Path, registry: &Registry) -> Result<Selection, String> {
     let mut selection = selection_from(&args.providers).map_err(|e| e.to_string())?;
-    let cell_file = args.cell.clone().or_else(|| edit_task(args, assets_root).and_then(|t| task_cell(&t)));
+    let cell_file = edit_cell(args, assets_root);
     let cell = match &cell_file {
         Some(f) => {
             let cell = rpar_sdk::cell::Cell::load(f).map_err(|e| e.to_string())?;

@@ -125,6 +125,7 @@ pub fn run(args: &RunArgs, registry: Registry) -> Result<String, String> {
         hide_panels: false,
         // A trial starts from the profile's task, never from a journal.
         journal: false,
+        cell: None,
     };
     let mut app = crate::edit::build_app(Arc::new(registry), selection, options);
     let log = crate::study::log_path(&args.out, &args.participant, &profile.profile.name);

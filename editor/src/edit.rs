@@ -41,6 +41,9 @@ pub struct EditOptions {
     /// Journal the session crash-safely and replay its journal on open
     /// (`rpar edit`; off for study trials).
     pub journal: bool,
+    /// The cell file of the session (`--cell`, or the task's `cell`): the
+    /// cell setup panel stores its results there.
+    pub cell: Option<PathBuf>,
 }
 
 /// Runs the editor until the window closes. Returns the app's exit status.
@@ -79,7 +82,9 @@ pub fn build_app(registry: Arc<Registry>, selection: Selection, options: EditOpt
         // egui still runs its pass (its textures must be consumed), empty.
         app.add_systems(bevy_egui::EguiPrimaryContextPass, empty_egui_pass);
     } else {
-        app.add_plugins((PanelsPlugin, PlanningPanelsPlugin));
+        app.add_plugins((PanelsPlugin, PlanningPanelsPlugin, crate::cell_setup::CellSetupPlugin { cell_file: options.cell.clone() }))
+            .add_systems(bevy_egui::EguiPrimaryContextPass, crate::cell_setup::cell_setup_panel.run_if(crate::panels::panel_shown(rpar_study::Panel::CellSetup)))
+            .add_systems(Update, crate::cell_setup::draw_measured_base);
     }
     if let Some(path) = options.screenshot {
         app.insert_resource(ScreenshotRequest {

@@ -77,8 +77,13 @@ pub fn headless_session_app_on(mut registry: Registry, task: &Path, autosave_dir
     registry.register::<TrackerKind>(ProviderInfo::builtin(SCRIPTED_PROBE_ID, "rpar-editor", env!("CARGO_PKG_VERSION"), "a probe moved by the caller")?, move |_: &ProviderConfig| {
         Ok(Box::new(shared.clone()) as Box<dyn Tracker>)
     })?;
-    let registry = Arc::new(registry);
     let selection = Selection::default().select(SCRIPTED_PROBE_ID, ProviderConfig::default())?;
+    Ok((headless_app_with_selection(Arc::new(registry), selection, task, autosave_dir), probe))
+}
+
+/// The headless session of `task` with the providers of `selection` (e.g. a
+/// cell's real tracker, polled every frame).
+pub fn headless_app_with_selection(registry: Arc<Registry>, selection: Selection, task: &Path, autosave_dir: &Path) -> App {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins)
         .init_resource::<Assets<Mesh>>()
@@ -91,7 +96,7 @@ pub fn headless_session_app_on(mut registry: Registry, task: &Path, autosave_dir
         .init_resource::<LinkHighlight>();
     app.update();
     app.update();
-    Ok((app, probe))
+    app
 }
 
 /// Presses `key` for one update and releases it for another (workflow

@@ -10,6 +10,7 @@
 pub mod ar_view;
 pub mod assets;
 pub mod builtins;
+pub mod cell_setup;
 pub mod cfv_surface;
 pub mod cli;
 pub mod cues;

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use clap::Parser;
 use rpar_editor::assets::assets_root;
 use rpar_editor::builtins::builtin_registry;
-use rpar_editor::cli::{Cli, Command, EditArgs, LibraryListing, edit_selection, edit_task, write_plugin_listing_with};
+use rpar_editor::cli::{Cli, Command, EditArgs, LibraryListing, edit_cell, edit_selection, edit_task, write_plugin_listing_with};
 use rpar_editor::cmd_study::StudyCommand;
 use rpar_editor::edit::{self, EditOptions};
 
@@ -93,6 +93,7 @@ fn main() -> ExitCode {
                 autosave_dir: None,
                 hide_panels: args.hide_panels,
                 journal: true,
+                cell: edit_cell(&args, &assets),
             };
             match edit::run(Arc::new(registry), selection, options) {
                 bevy::app::AppExit::Success => ExitCode::SUCCESS,

@@ -64,6 +64,11 @@ impl Providers {
     }
 }
 
+/// The selection the session's providers were instantiated from (e.g. the
+/// tracker's options, which a new cell file starts from).
+#[derive(Resource, Clone, Debug, Default)]
+pub struct SessionSelection(pub Selection);
+
 /// Inserts [`ProviderRegistry`] and [`Providers`], instantiating the selected
 /// (or default) provider of every kind. A failing provider is reported in
 /// [`Providers::error`], not a panic: the editor still opens.
@@ -87,6 +92,7 @@ impl Plugin for ProvidersPlugin {
             }
         };
         app.insert_resource(ProviderRegistry(self.registry.clone()))
+            .insert_resource(SessionSelection(self.selection.clone()))
             .insert_resource(providers);
     }
 }

@@ -41,6 +41,7 @@ pub mod reach;
 pub mod registry;
 pub mod robot;
 pub mod robot_edit;
+pub mod setup;
 pub mod tracker;
 pub mod trajectory;
 

@@ -104,6 +104,26 @@ pub trait Tracker: Send {
     fn manual_input(&mut self, _input: &ManualInput) -> bool {
         false
     }
+
+    /// The commissioning steps this tracker runs on its own frames
+    /// ([`crate::setup`]). Default: none.
+    fn setup_steps(&self) -> Vec<crate::setup::SetupStepKind> {
+        Vec::new()
+    }
+
+    /// Starts a commissioning step (replacing a running one): it reads the
+    /// frames of the following [`poll`](Self::poll)s. Default: refused.
+    fn begin_setup(&mut self, step: crate::setup::SetupStep) -> Result<(), TrackerError> {
+        Err(TrackerError::Config(format!("this tracker cannot {}", step.kind().label())))
+    }
+
+    /// The running or last finished step. Default: none.
+    fn setup_progress(&self) -> Option<crate::setup::SetupProgress> {
+        None
+    }
+
+    /// Stops a running step; the tracker keeps its calibration as it was.
+    fn cancel_setup(&mut self) {}
 }
 
 /// One frame of the host's pointer and key input, as plain data (no

@@ -62,6 +62,8 @@ pub enum Panel {
     RobotModel,
     /// Plugins and providers.
     Plugins,
+    /// Cell setup (calibration and registration steps of the tracker).
+    CellSetup,
 }
 
 /// Something a participant does that a profile allows or refuses.

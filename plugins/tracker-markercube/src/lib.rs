@@ -30,6 +30,7 @@
 //! | `source` | `synthetic`, `devices:L,R`, `sbs-device:N`, `video:LEFT,RIGHT`, `sbs-video:FILE`, `folders:LEFT_DIR,RIGHT_DIR`, `pair:LEFT.png,RIGHT.png` (one pair), `recording:DIR` (the `left/` and `right/` folders `rpar record` writes) | `synthetic` |
 //! | `registration` | stored `T_C_B` JSON ([`registration::Registration`]) | none (poses in C) |
 //! | `replay` | recorded probe motion in B, JSON ([`synthetic::ProbeRecording`]): `{"fps": 30, "tip_poses_b": [{"t": s, "position_mm": [x,y,z], "quaternion": [w,x,y,z]}, …]}`; rendered by the synthetic cameras at `T_C_T = T_C_B · T_B_tip · T_tip_T` at the recording's times (one frame per poll, looping; [`synthetic::RenderOptions::replay`]). Needs `source=synthetic` and `registration` | none (the built-in Lissajous sweep) |
+//! | `synthetic_fiducial` | `ID,SIDE_MM,X,Y,Z[,ROLL,PITCH,YAW]`: a printed marker lying at that place in B (mm, deg), rendered by the synthetic cameras in every frame (to try the registration step). Needs `source=synthetic` and `registration` | none |
 //! | `assets_root` | directory that relative paths of `calib`, `cube`, `registration`, `replay` and file sources are resolved against | the working directory |
 //! | `filter` | `one-euro` or `none` | `one-euro` |
 //! | `hold_s` | seconds a lost pose is held, flagged stale | `0.5` |
@@ -64,6 +65,7 @@ pub mod filter;
 pub mod fit;
 pub mod pose;
 pub mod registration;
+mod setup;
 pub mod sources;
 pub mod stereo_rig;
 pub mod synthetic;
@@ -101,7 +103,7 @@ impl RparPlugin for TrackerMarkerCubePlugin {
             env!("CARGO_PKG_VERSION"),
             "stereo ArUco marker-cube probe tracker (OpenCV): cameras, video, image folders or synthetic renderer",
         )?
-        .with_options(&["source", "calib", "cube", "registration", "replay", "assets_root", "filter", "hold_s"]);
+        .with_options(&["source", "calib", "cube", "registration", "replay", "synthetic_fiducial", "assets_root", "filter", "hold_s"]);
         registry.register::<TrackerKind>(info, |cfg: &ProviderConfig| -> Result<Box<dyn Tracker>, ProviderError> {
             create_tracker(cfg).map(|t| Box::new(t) as Box<dyn Tracker>).map_err(|e| ProviderError { id: PROVIDER_ID.into(), message: e.to_string() })
         })
@@ -124,6 +126,21 @@ fn config_path(cfg: &ProviderConfig, value: &str) -> PathBuf {
         Some(root) if p.is_relative() => Path::new(root).join(p),
         _ => p.to_owned(),
     }
+}
+
+/// `synthetic_fiducial=ID,SIDE_MM,X_MM,Y_MM,Z_MM[,ROLL,PITCH,YAW]` (placement in B, deg).
+fn parse_synthetic_fiducial(spec: &str) -> Result<registration::Fiducial, MarkerCubeError> {
+    let bad = |reason: String| MarkerCubeError::Invalid { what: "provider config", reason: format!("synthetic_fiducial {spec:?}: {reason}") };
+    let v: Vec<f64> = spec.split(',').map(|p| p.trim().parse::<f64>().map_err(|_| bad(format!("{p:?} is not a number")))).collect::<Result<_, _>>()?;
+    if !(v.len() == 5 || v.len() == 8) || v.iter().any(|x| !x.is_finite()) || v[0].fract() != 0.0 || v[0] < 0.0 {
+        return Err(bad("expected ID,SIDE_MM,X,Y,Z[,ROLL,PITCH,YAW] (finite numbers, an integer id)".into()));
+    }
+    let rpy = if v.len() == 8 { (v[5], v[6], v[7]) } else { (0.0, 0.0, 0.0) };
+    let cell = rpar_sdk::cell::CellFiducial { id: v[0] as i32, side_mm: v[1], xyz_mm: (v[2], v[3], v[4]), rpy_deg: rpy };
+    if !(cell.side_mm > 0.0) {
+        return Err(bad("the side must be > 0".into()));
+    }
+    Ok(registration::Fiducial::from(&cell))
 }
 
 /// What the provider configuration keys `calib`, `cube`, `registration`,
@@ -159,6 +176,9 @@ pub fn configured_parts(cfg: &ProviderConfig) -> Result<ConfiguredParts, MarkerC
         Some(p) => Some(registration::Registration::load(&config_path(cfg, p))?),
         None => None,
     };
+    if cfg.get("synthetic_fiducial").is_some() && source_spec != "synthetic" {
+        return Err(MarkerCubeError::Invalid { what: "provider config", reason: format!("synthetic_fiducial is drawn by the synthetic cameras: it needs source=synthetic, not {source_spec:?}") });
+    }
     let replay = match cfg.get("replay") {
         None => None,
         Some(p) if source_spec != "synthetic" => {
@@ -187,13 +207,24 @@ pub fn configured_parts(cfg: &ProviderConfig) -> Result<ConfiguredParts, MarkerC
     };
     let source: Box<dyn StereoSource> = match source_spec.split_once(':') {
         None if source_spec == "synthetic" => {
-            let sequence = match &replay {
+            let mut sequence = match &replay {
                 Some((rec, t_c_b)) => synthetic::SyntheticSequence::replay(rig.clone(), cube.clone(), synthetic::RenderOptions::replay(), rec, t_c_b, 1)?,
                 None => synthetic::SyntheticSequence::new(rig.clone(), cube.clone(), synthetic::RenderOptions::default(), synthetic::SequenceConfig {
                     frames: 300,
                     ..Default::default()
                 })?,
             };
+            if let Some(spec) = cfg.get("synthetic_fiducial") {
+                let fiducial = parse_synthetic_fiducial(spec)?;
+                let Some(reg) = registration.as_ref() else {
+                    return Err(MarkerCubeError::Invalid {
+                        what: "provider config",
+                        reason: "synthetic_fiducial lies in the base frame: it needs the key `registration` to place it in front of the cameras".into(),
+                    });
+                };
+                let t_c_m = reg.t_c_b.iso * fiducial.t_m_b.iso.inverse();
+                sequence = sequence.with_fiducial(fiducial.id, fiducial.side_m, t_c_m);
+            }
             Box::new(SyntheticSource::new(sequence, true))
         }
         Some(("devices", v)) => {

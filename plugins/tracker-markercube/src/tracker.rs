@@ -133,6 +133,8 @@ pub struct MarkerCubeTracker {
     latest_left: Option<Mat>,
     sequence: u64,
     view: Mutex<ViewCache>,
+    /// The running or last finished commissioning step.
+    setup: Option<crate::setup::SetupRun>,
 }
 
 impl std::fmt::Debug for MarkerCubeTracker {
@@ -160,6 +162,7 @@ impl MarkerCubeTracker {
             latest_left: None,
             sequence: 0,
             view: Mutex::new(ViewCache::default()),
+            setup: None,
         })
     }
 
@@ -217,6 +220,28 @@ impl MarkerCubeTracker {
         }
     }
 
+    /// Uses what a finished commissioning step measured from now on.
+    fn apply_setup(&mut self, apply: Option<crate::setup::Apply>) {
+        match apply {
+            Some(crate::setup::Apply::Registration(r)) => self.registration = Some(r),
+            Some(crate::setup::Apply::Cube(model)) => {
+                let options = self.estimator.options;
+                match CubePoseEstimator::new(self.estimator.rig().clone(), model) {
+                    Ok(mut e) => {
+                        e.options = options;
+                        self.estimator = e;
+                        self.last_raw = None;
+                        if let Some(f) = self.filter.as_mut() {
+                            f.reset();
+                        }
+                    }
+                    Err(err) => self.status = TrackerStatus::Failed(err.to_string()),
+                }
+            }
+            None => {}
+        }
+    }
+
     fn hold(&mut self, now: f64) -> Option<TrackedPose> {
         let last = self.last_good.as_ref()?;
         let since = now - last.stamp;
@@ -269,6 +294,10 @@ impl Tracker for MarkerCubeTracker {
         }
         self.last_source_stamp = frame.stamp;
         let est = self.estimator.estimate(&frame.left, &frame.right);
+        if let (Ok(e), Some(run)) = (&est, self.setup.as_mut()) {
+            let apply = run.observe(self.estimator.rig(), self.estimator.cube(), &frame.left, &frame.right, e);
+            self.apply_setup(apply);
+        }
         self.latest_left = Some(frame.left);
         self.sequence += 1;
         let est = match est {
@@ -332,5 +361,25 @@ impl Tracker for MarkerCubeTracker {
     /// `None` before the first frame or if the image does not fit the rig.
     fn camera_view(&self) -> Option<CameraView> {
         self.try_camera_view().ok().flatten()
+    }
+
+    fn setup_steps(&self) -> Vec<rpar_sdk::setup::SetupStepKind> {
+        use rpar_sdk::setup::SetupStepKind;
+        vec![SetupStepKind::CalibrateProbe, SetupStepKind::CalibrateTip, SetupStepKind::Register]
+    }
+
+    fn begin_setup(&mut self, step: rpar_sdk::setup::SetupStep) -> std::result::Result<(), TrackerError> {
+        self.setup = Some(crate::setup::SetupRun::new(&step, self.estimator.cube()).map_err(|e| TrackerError::Config(e.to_string()))?);
+        Ok(())
+    }
+
+    fn setup_progress(&self) -> Option<rpar_sdk::setup::SetupProgress> {
+        self.setup.as_ref().map(crate::setup::SetupRun::progress)
+    }
+
+    fn cancel_setup(&mut self) {
+        if self.setup.as_ref().is_some_and(crate::setup::SetupRun::running) {
+            self.setup = None;
+        }
     }
 }

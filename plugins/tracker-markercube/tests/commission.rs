@@ -190,3 +190,81 @@ fn tip_calibration_refuses_too_few_poses_and_a_motion_without_rotation() {
     let err = calibrate_tip(&one_axis, &tip).expect_err("one axis");
     assert!(matches!(err, MarkerCubeError::Degenerate { .. }), "{err}");
 }
+
+/// The demo cell's tracker with a fiducial on a 30° wedge facing the camera.
+fn demo_tracker_with_fiducial() -> rpar_tracker_markercube::MarkerCubeTracker {
+    let assets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/tracking");
+    let cfg = rpar_sdk::ProviderConfig::default()
+        .with("source", "synthetic")
+        .with("replay", &assets.join("demo-probe-case1.json").display().to_string())
+        .with("registration", &assets.join("registration-demo.json").display().to_string())
+        .with("synthetic_fiducial", "20,150,300,120,40,0,30,-8");
+    rpar_tracker_markercube::create_tracker(&cfg).expect("tracker")
+}
+
+#[test]
+fn the_tracker_registers_the_base_live_from_its_own_frames() {
+    use rpar_sdk::Tracker;
+    use rpar_sdk::cell::CellFiducial;
+    use rpar_sdk::setup::{SetupStep, SetupStepKind};
+    let truth = Registration::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/tracking/registration-demo.json")).expect("demo registration");
+    let mut t = demo_tracker_with_fiducial();
+    assert!(t.setup_steps().contains(&SetupStepKind::Register));
+    // A cube marker is no fiducial.
+    let cube_id = CellFiducial { id: 2, side_mm: 150.0, xyz_mm: (300.0, 120.0, 40.0), rpy_deg: (0.0, 30.0, -8.0) };
+    assert!(t.begin_setup(SetupStep::Register { fiducial: cube_id, frames: 5 }).is_err());
+    let fiducial = CellFiducial { id: 20, side_mm: 150.0, xyz_mm: (300.0, 120.0, 40.0), rpy_deg: (0.0, 30.0, -8.0) };
+    t.begin_setup(SetupStep::Register { fiducial, frames: 12 }).expect("begin");
+    let mut lives = Vec::new();
+    for k in 0..12 {
+        t.poll(k as f64 / 30.0).expect("poll");
+        let p = t.setup_progress().expect("progress");
+        assert_eq!(p.frames_read, k + 1);
+        lives.push(p.live.clone());
+    }
+    let p = t.setup_progress().expect("progress");
+    println!("{lives:#?}");
+    assert!(lives[3].contains("base spread"), "live residual: {}", lives[3]);
+    let outcome = p.outcome.expect("finished").expect("registered");
+    assert!(outcome.summary.contains("residuals:"), "{}", outcome.summary);
+    let got = outcome.registration.expect("T_C_B").iso;
+    let dt = (got.translation.vector - truth.t_c_b.iso.translation.vector).norm();
+    let dr = got.rotation.angle_to(&truth.t_c_b.iso.rotation).to_degrees();
+    println!("live registration: {:.3} mm, {:.4}°", dt * 1e3, dr);
+    assert!(dt <= 0.001 && dr <= 0.2, "{:.3} mm / {dr:.3}°", dt * 1e3);
+    assert_eq!(t.registration().map(|r| r.iso), Some(got), "the tracker uses the new registration at once");
+    let file = &outcome.files[0];
+    assert_eq!((file.option.as_str(), file.file_name.as_str()), ("registration", "registration.json"));
+    let stored: Registration = serde_json::from_slice(&file.contents).expect("registration JSON");
+    assert_eq!(stored.t_c_b.iso, got);
+    // The tracker keeps tracking the probe in B meanwhile.
+    assert!(t.poll(0.5).expect("poll").is_some());
+}
+
+#[test]
+fn the_tracker_calibrates_the_probe_and_cancels_a_step() {
+    use rpar_sdk::Tracker;
+    use rpar_sdk::setup::SetupStep;
+    let mut t = demo_tracker_with_fiducial();
+    t.begin_setup(SetupStep::CalibrateTip { frames: 100 }).expect("begin");
+    t.poll(0.0).expect("poll");
+    t.cancel_setup();
+    assert!(t.setup_progress().is_none(), "a cancelled step is gone");
+    t.begin_setup(SetupStep::CalibrateProbe { frames: 40 }).expect("begin");
+    for k in 0..40 {
+        t.poll(k as f64 / 30.0).expect("poll");
+    }
+    let p = t.setup_progress().expect("progress");
+    println!("{p:?}");
+    match p.outcome.expect("finished") {
+        Ok(o) => {
+            assert!(o.summary.contains("marker  frames  rms_px"), "{}", o.summary);
+            assert_eq!(o.files[0].option, "cube");
+            let model = CubeModel::from_json(std::str::from_utf8(&o.files[0].contents).expect("utf-8"), std::path::Path::new("cube.json")).expect("cube JSON");
+            for (m, n) in model.markers.iter().zip(&CubeModel::default_probe().markers) {
+                assert!((m.pose.translation.vector - n.pose.translation.vector).norm() < 0.0005, "marker {} moved", m.id);
+            }
+        }
+        Err(e) => assert!(e.contains("cube calibration"), "a typed reason: {e}"),
+    }
+}

@@ -45,7 +45,7 @@ pub const ABI_MINOR: u32 = 0;
 pub const ENTRY_SYMBOL: &str = "rpar_plugin_entry";
 /// The wire format's revision (`postcard` 1 encoding of the SDK's request
 /// and reply types); part of the fingerprint.
-pub const WIRE_REVISION: u64 = 5;
+pub const WIRE_REVISION: u64 = 6;
 
 /// A hash of the layout of every `#[repr(C)]` type that crosses the
 /// boundary (sizes, alignments, field offsets) and of the wire revision: a

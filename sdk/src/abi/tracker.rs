@@ -10,6 +10,7 @@ use super::ffi::Object;
 use super::wire::{Answer, Remote, ServeMut};
 use crate::error::TrackerError;
 use crate::frame::Pose;
+use crate::setup::{SetupProgress, SetupStep, SetupStepKind};
 use crate::tracker::{CameraView, ManualInput, Measurement, PinholeIntrinsics, TrackedPose, Tracker, TrackerStatus};
 
 /// Requests to a tracker.
@@ -24,6 +25,10 @@ pub enum TrackerCall {
     LastMeasurement,
     SourceEnded,
     ManualInput(ManualInput),
+    SetupSteps,
+    BeginSetup(SetupStep),
+    SetupProgress,
+    CancelSetup,
 }
 
 /// A camera view as data.
@@ -68,6 +73,10 @@ impl ServeMut for TrackerServer {
             TrackerCall::LastMeasurement => Answer::value(&tracker.last_measurement()),
             TrackerCall::SourceEnded => Answer::value(&tracker.source_ended()),
             TrackerCall::ManualInput(input) => Answer::value(&tracker.manual_input(&input)),
+            TrackerCall::SetupSteps => Answer::value(&tracker.setup_steps()),
+            TrackerCall::BeginSetup(step) => Answer::value(&tracker.begin_setup(step)),
+            TrackerCall::SetupProgress => Answer::value(&tracker.setup_progress()),
+            TrackerCall::CancelSetup => Answer::value(&tracker.cancel_setup()),
         }
     }
 }
@@ -132,5 +141,21 @@ impl Tracker for RemoteTracker {
 
     fn manual_input(&mut self, input: &ManualInput) -> bool {
         self.remote.call("manual_input", &TrackerCall::ManualInput(*input)).unwrap_or(false)
+    }
+
+    fn setup_steps(&self) -> Vec<SetupStepKind> {
+        self.remote.call("setup_steps", &TrackerCall::SetupSteps).unwrap_or_default()
+    }
+
+    fn begin_setup(&mut self, step: SetupStep) -> Result<(), TrackerError> {
+        self.remote.call::<Result<(), TrackerError>>("begin_setup", &TrackerCall::BeginSetup(step))?
+    }
+
+    fn setup_progress(&self) -> Option<SetupProgress> {
+        self.remote.call("setup_progress", &TrackerCall::SetupProgress).ok().flatten()
+    }
+
+    fn cancel_setup(&mut self) {
+        let _ = self.remote.call::<()>("cancel_setup", &TrackerCall::CancelSetup);
     }
 }

@@ -60,13 +60,22 @@ pub struct SyntheticSequence {
     cube: CubeModel,
     /// The configuration.
     pub config: SequenceConfig,
+    /// A printed marker lying in the scene in every frame: (id, side m, `T_C_M`).
+    fiducial: Option<(i32, f64, Isometry3<f64>)>,
 }
 
 impl SyntheticSequence {
     /// A sequence of `cube` on `rig`.
     pub fn new(rig: StereoRig, cube: CubeModel, render: RenderOptions, config: SequenceConfig) -> Result<Self> {
         let renderer = SyntheticRenderer::new(rig, &cube, render)?;
-        Ok(Self { renderer, cube, config })
+        Ok(Self { renderer, cube, config, fiducial: None })
+    }
+
+    /// Also shows a printed marker `id` of side `side_m` lying at `T_C_M` in
+    /// every frame (a registration fiducial on the table).
+    pub fn with_fiducial(mut self, id: i32, side_m: f64, t_c_m: Isometry3<f64>) -> Self {
+        self.fiducial = Some((id, side_m, t_c_m));
+        self
     }
 
     /// The renderer.
@@ -152,6 +161,9 @@ impl SyntheticSequence {
                 one_sided: false,
                 shaded: false,
             });
+        }
+        if let Some((id, side, t_c_m)) = self.fiducial {
+            patches.push(self.renderer.marker_patch(id, side, &t_c_m)?);
         }
         let mut occluders = Vec::new();
         if let Some(t_c_t) = truth {
