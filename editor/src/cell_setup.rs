@@ -179,7 +179,9 @@ pub fn draw_measured_base(setup: Res<CellSetup>, mut gizmos: Gizmos) {
 /// The "Cell setup" window.
 pub fn cell_setup_panel(mut contexts: EguiContexts, providers: Res<Providers>, mut setup: ResMut<CellSetup>) -> Result {
     let ctx = contexts.ctx_mut()?;
-    egui::Window::new("Cell setup").default_open(false).show(ctx, |ui| {
+    let r = ctx.content_rect();
+    // Below the workflow window, collapsed: it is opened once per cell.
+    egui::Window::new("Cell setup").default_open(false).default_pos([r.left() + 12.0, r.top() + 330.0]).default_width(430.0).show(ctx, |ui| {
         ui.label(format!("cell file: {}{}", setup.cell_file.display(), if setup.cell_file.exists() { "" } else { " (created on save)" }));
         let Some(tracker) = providers.tracker.clone() else {
             ui.weak("no tracker active");
