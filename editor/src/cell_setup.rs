@@ -30,8 +30,10 @@ pub struct CellSetup {
     pub fiducial: CellFiducial,
     /// Pairs each step reads.
     pub frames: Vec<(SetupStepKind, usize)>,
-    /// The running or last finished step, as the tracker reported it.
+    /// The step started here, as the tracker last reported it.
     pub progress: Option<SetupProgress>,
+    /// The run whose result was taken into [`Self::pending`] (or reported failed).
+    finished_run: Option<u64>,
     /// Finished steps' results not yet stored in the cell.
     pub pending: Vec<(SetupStepKind, SetupOutcome)>,
     /// The last registration a step measured (the base axes are drawn there).
@@ -45,7 +47,7 @@ impl CellSetup {
     /// the session's tracker selection.
     pub fn new(cell_file: PathBuf, tracker: rpar_sdk::registry::SelectedProvider) -> Self {
         let fiducial = Cell::load(&cell_file).ok().and_then(|c| c.fiducial).unwrap_or(CellFiducial { id: 20, side_mm: 150.0, xyz_mm: (300.0, 0.0, 0.0), rpy_deg: (0.0, 0.0, 0.0) });
-        Self { cell_file, tracker, fiducial, frames: DEFAULT_FRAMES.to_vec(), progress: None, pending: Vec::new(), measured_registration: None, message: None }
+        Self { cell_file, tracker, fiducial, frames: DEFAULT_FRAMES.to_vec(), progress: None, finished_run: None, pending: Vec::new(), measured_registration: None, message: None }
     }
 
     fn frames_for(&self, kind: SetupStepKind) -> usize {
@@ -73,12 +75,12 @@ impl CellSetup {
         self.message = Some(Ok("cancelled; the tracker keeps its calibration".into()));
     }
 
-    /// Reads the tracker's progress; a newly finished step's result joins
-    /// [`Self::pending`].
-    pub fn refresh(&mut self, tracker: &dyn Tracker) {
-        let now = tracker.setup_progress();
-        let newly_done = now.as_ref().and_then(|p| p.outcome.as_ref()).is_some() && self.progress.as_ref().is_some_and(|p| p.outcome.is_none());
-        if newly_done && let Some(p) = &now {
+    /// Takes the tracker's progress (as the poller last read it): only that
+    /// of the run started here; its result joins [`Self::pending`] once.
+    pub fn refresh(&mut self, now: Option<SetupProgress>) {
+        let Some(started) = self.progress.as_ref().map(|p| p.run) else { return };
+        let Some(p) = now.filter(|p| p.run == started) else { return };
+        if self.finished_run != Some(p.run) {
             match &p.outcome {
                 Some(Ok(o)) => {
                     // A later result of a step replaces its earlier one; the newest
@@ -89,13 +91,17 @@ impl CellSetup {
                         self.measured_registration = Some(r.clone());
                     }
                     self.pending.push((p.step, o.clone()));
+                    self.finished_run = Some(p.run);
                     self.message = Some(Ok(format!("{}: done — save to store it in {}", p.step.label(), self.cell_file.display())));
                 }
-                Some(Err(e)) => self.message = Some(Err(format!("{}: {e}", p.step.label()))),
+                Some(Err(e)) => {
+                    self.finished_run = Some(p.run);
+                    self.message = Some(Err(format!("{}: {e}", p.step.label())));
+                }
                 None => {}
             }
         }
-        self.progress = now;
+        self.progress = Some(p);
     }
 
     /// Writes the pending results beside the cell file, points the cell's
@@ -157,11 +163,12 @@ impl Plugin for CellSetupPlugin {
     }
 }
 
-fn refresh_setup(providers: Res<Providers>, mut setup: ResMut<CellSetup>) {
-    let Some(tracker) = &providers.tracker else { return };
-    // The background poller holds the lock while it polls: skip a frame rather than wait.
-    let Ok(t) = tracker.try_lock() else { return };
-    setup.refresh(&**t);
+/// The progress comes with each poll (the background poller holds the
+/// tracker's lock most of the time), not from locking the tracker here.
+fn refresh_setup(feed: Res<crate::interaction::TrackerFeed>, mut setup: ResMut<CellSetup>) {
+    if feed.is_changed() {
+        setup.refresh(feed.setup.clone());
+    }
 }
 
 /// The base axes (x red, y green, z blue, 150 mm) where the measured

@@ -175,6 +175,8 @@ pub struct TrackerFeed {
     pub view: Option<rpar_sdk::CameraView>,
     /// `T_C_B`, once known.
     pub registration: Option<rpar_sdk::Pose>,
+    /// The tracker's running or last finished commissioning step (the cell setup panel).
+    pub setup: Option<rpar_sdk::setup::SetupProgress>,
 }
 
 /// One poll's results.
@@ -183,11 +185,12 @@ struct Polled {
     status: TrackerStatus,
     view: Option<rpar_sdk::CameraView>,
     registration: Option<rpar_sdk::Pose>,
+    setup: Option<rpar_sdk::setup::SetupProgress>,
 }
 
 fn poll_once(tracker: &mut dyn rpar_sdk::Tracker, now: f64) -> Polled {
     let pose = tracker.poll(now);
-    Polled { pose, status: tracker.status(), view: tracker.camera_view(), registration: tracker.registration() }
+    Polled { pose, status: tracker.status(), view: tracker.camera_view(), registration: tracker.registration(), setup: tracker.setup_progress() }
 }
 
 /// The background poller: the newest result waits in `latest` until the
@@ -230,6 +233,7 @@ fn start_worker(providers: &Providers, hz: u32) -> Option<TrackerWorker> {
                         status: TrackerStatus::Failed("the tracker panicked (see the log)".into()),
                         view: None,
                         registration: None,
+                        setup: None,
                     },
                 }
             };
@@ -320,6 +324,9 @@ fn poll_tracker(
     }
     if polled.view.as_ref().map(|v| v.sequence) != feed.view.as_ref().map(|v| v.sequence) {
         feed.view = polled.view;
+    }
+    if polled.setup != feed.setup {
+        feed.setup = polled.setup;
     }
     if polled.registration != feed.registration {
         feed.registration = polled.registration;

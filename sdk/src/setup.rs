@@ -86,6 +86,10 @@ impl SetupStep {
 /// A running or finished step, read after each poll.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SetupProgress {
+    /// Which start of a step this is (a new number at every
+    /// [`begin_setup`](crate::Tracker::begin_setup)), so a host can tell a
+    /// finished earlier run from the one it started.
+    pub run: u64,
     /// The step.
     pub step: SetupStepKind,
     /// Pairs read so far.

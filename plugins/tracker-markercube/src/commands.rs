@@ -131,8 +131,8 @@ impl fmt::Display for RegistrationReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let c = self.registration.camera_in_base();
         writeln!(f, "fiducial seen in {} of {} pairs ({} stereo), {} used", self.frames_seen, self.frames_total, self.frames_stereo, self.frames_used)?;
-        for r in &self.rejected {
-            writeln!(f, "rejected (fiducial moved or misdetected): {r}")?;
+        if !self.rejected.is_empty() {
+            writeln!(f, "{} pairs left out as outliers (the fiducial moved, was partly hidden or misdetected): {}", self.rejected.len(), self.rejected.join(", "))?;
         }
         writeln!(f, "camera in the base frame: ({:.1}, {:.1}, {:.1}) mm", c.x * 1e3, c.y * 1e3, c.z * 1e3)?;
         writeln!(

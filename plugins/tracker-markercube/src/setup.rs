@@ -37,6 +37,7 @@ enum Collected {
 
 /// A running (or finished) step.
 pub(crate) struct SetupRun {
+    run: u64,
     kind: SetupStepKind,
     needed: usize,
     read: usize,
@@ -48,7 +49,7 @@ pub(crate) struct SetupRun {
 
 impl SetupRun {
     /// Starts `step` for a tracker of `cube`.
-    pub(crate) fn new(step: &SetupStep, cube: &CubeModel) -> Result<Self> {
+    pub(crate) fn new(run: u64, step: &SetupStep, cube: &CubeModel) -> Result<Self> {
         let collected = match step {
             SetupStep::CalibrateProbe { .. } => Collected::Probe(Vec::new()),
             SetupStep::CalibrateTip { .. } => Collected::Tip(Vec::new()),
@@ -62,12 +63,12 @@ impl SetupRun {
                 Collected::Register { fiducial: Fiducial::from(fiducial), detector: Box::new(Detector::new(&cube.dictionary)?), frames: Vec::new() }
             }
         };
-        Ok(Self { kind: step.kind(), needed: step.frames().max(1), read: 0, useful: 0, live: step.kind().instruction().to_owned(), collected, outcome: None })
+        Ok(Self { run, kind: step.kind(), needed: step.frames().max(1), read: 0, useful: 0, live: step.kind().instruction().to_owned(), collected, outcome: None })
     }
 
     /// The progress as the SDK reports it.
     pub(crate) fn progress(&self) -> SetupProgress {
-        SetupProgress { step: self.kind, frames_read: self.read, frames_useful: self.useful, frames_needed: self.needed, live: self.live.clone(), outcome: self.outcome.clone() }
+        SetupProgress { run: self.run, step: self.kind, frames_read: self.read, frames_useful: self.useful, frames_needed: self.needed, live: self.live.clone(), outcome: self.outcome.clone() }
     }
 
     /// Whether the step is still reading frames.

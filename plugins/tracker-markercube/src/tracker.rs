@@ -135,6 +135,8 @@ pub struct MarkerCubeTracker {
     view: Mutex<ViewCache>,
     /// The running or last finished commissioning step.
     setup: Option<crate::setup::SetupRun>,
+    /// Steps started so far (numbers the runs).
+    setup_runs: u64,
 }
 
 impl std::fmt::Debug for MarkerCubeTracker {
@@ -163,6 +165,7 @@ impl MarkerCubeTracker {
             sequence: 0,
             view: Mutex::new(ViewCache::default()),
             setup: None,
+            setup_runs: 0,
         })
     }
 
@@ -369,7 +372,8 @@ impl Tracker for MarkerCubeTracker {
     }
 
     fn begin_setup(&mut self, step: rpar_sdk::setup::SetupStep) -> std::result::Result<(), TrackerError> {
-        self.setup = Some(crate::setup::SetupRun::new(&step, self.estimator.cube()).map_err(|e| TrackerError::Config(e.to_string()))?);
+        self.setup_runs += 1;
+        self.setup = Some(crate::setup::SetupRun::new(self.setup_runs, &step, self.estimator.cube()).map_err(|e| TrackerError::Config(e.to_string()))?);
         Ok(())
     }
 
