@@ -89,7 +89,7 @@ pub struct EditArgs {
     /// Window size in pixels, `WIDTHxHEIGHT`.
     #[arg(long, default_value = "1280x800", value_parser = parse_size)]
     pub size: (u32, u32),
-    /// Task or session file to open (default: the pick-and-place case study).
+    /// Task or session file to open (default: the pick-and-place demo, assets/tasks/demo-pick-and-place.ron).
     #[arg(value_name = "TASK.ron")]
     pub task: Option<PathBuf>,
     /// Open no task: the default providers, nothing to plan yet.
@@ -194,12 +194,13 @@ pub fn edit_selection(args: &EditArgs, assets_root: &std::path::Path, registry: 
 }
 
 /// The file `rpar edit` opens: the given one, none with `--no-task`, else
-/// the pick-and-place case study.
+/// the demo (case study I at the κ_τ and gains its §4.5.3 loop found, so the
+/// first plan executes).
 pub fn edit_task(args: &EditArgs, assets_root: &std::path::Path) -> Option<PathBuf> {
     if args.no_task {
         return None;
     }
-    Some(args.task.clone().unwrap_or_else(|| assets_root.join("tasks/case1-pick-and-place.ron")))
+    Some(args.task.clone().unwrap_or_else(|| assets_root.join("tasks/demo-pick-and-place.ron")))
 }
 
 /// Options of `rpar plugins`.

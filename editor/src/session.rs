@@ -396,11 +396,11 @@ pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: b
             let bound = format!(", {}", crate::planning_panels::Figures::of(traj).gap_text());
             let sim = match sim {
                 Some(r) if r.completed() && violates => format!(
-                    "; simulation completed (max m_u {:.2}) but the executed motion violates a check: {}",
+                    "; simulation completed (max m_u {:.3}) but the executed motion violates a check: {}",
                     r.max_mu(),
                     replan.execution.as_ref().and_then(|c| c.issues.iter().max_by(|a, b| a.depth.total_cmp(&b.depth))).map(rpar_pipeline::plan::report::motion_issue_text).unwrap_or_default()
                 ),
-                Some(r) if r.completed() => format!("; simulation completed, max m_u {:.2}", r.max_mu()),
+                Some(r) if r.completed() => format!("; simulation completed, max m_u {:.3}", r.max_mu()),
                 Some(r) => format!("; simulation halted: {}", r.halt.as_ref().map(|h| h.to_string()).unwrap_or_default()),
                 None => String::new(),
             };

@@ -411,3 +411,24 @@ fn tracker_drop_outs_flicker_and_a_spike_never_move_the_robot() {
     assert_eq!(h.item_len("control-points"), points, "no control point at a held-back pose");
     assert!(h.last_error().is_some_and(|e| e.contains("not tracked")), "{:?}", h.last_error());
 }
+
+/// Issue 20: the task `rpar edit` opens by default plans a trajectory whose
+/// simulation completes within the limits: no halt, no error in the summary.
+#[test]
+fn the_default_run_opens_on_a_plan_that_executes() {
+    let default = crate::cli::edit_task(&crate::cli::EditArgs::default(), &crate::assets::assets_root()).expect("a default task");
+    assert!(default.ends_with("tasks/demo-pick-and-place.ron"), "{}", default.display());
+    let text = std::fs::read_to_string(&default).expect("the default task");
+    let mut h = Harness::new(&text, "default-run");
+    h.settle_plan();
+    let outcome = {
+        let s = h.app.world().resource::<PlanState>();
+        s.current.as_ref().expect("planned").1.clone().expect("the plan succeeded")
+    };
+    let sim = outcome.simulation().expect("simulated");
+    assert!(sim.halt.is_none() && sim.completed(), "halted: {:?} ({})", sim.halt, outcome.summary);
+    assert!(sim.max_mu() <= 1.0, "max m_u {}", sim.max_mu());
+    assert!(!outcome.summary.contains("halted"), "{}", outcome.summary);
+    let t_end = (sim.steps() - 1) as f64 * sim.period;
+    assert!(t_end < 10.0 && t_end >= outcome.trajectory().expect("trajectory").duration - 0.011, "the simulated run covers the plan: {t_end} s");
+}

@@ -86,6 +86,9 @@ struct Variant {
     control_points: Vec<(f64, f64, f64)>,
     /// Scripted probe events: (time s, tip (θ, ρ, z), action).
     events: Vec<Event>,
+    /// κ_τ and the PD gains (Kp, Kd) to plan and simulate with, instead of
+    /// the thesis' start values (the demo: what `rpar plan`'s §4.5.3 loop found).
+    tuned: Option<(f64, [f64; 5], [f64; 5])>,
 }
 
 /// The corner point the insertion adds (and the six-point path uses).
@@ -106,18 +109,35 @@ fn variants() -> Vec<Variant> {
                 (40.0, 270.0, 380.0),
             ],
             events: Vec::new(),
+            tuned: None,
+        },
+        Variant {
+            file: "demo-pick-and-place.ron",
+            comment: "The demo `rpar edit` opens: case study I at the κ_τ and PD gains the §4.5.3 loop of `rpar plan assets/tasks/case1-pick-and-place.ron` ends with (κ_τ = 2.51, try 5: completed, max m_u 0.997), so the first plan executes.",
+            control_points: vec![
+                (-40.0, 270.0, 380.0),
+                CORNER,
+                (-15.0, 270.0, 425.0),
+                (15.0, 270.0, 425.0),
+                (36.0, 270.0, 418.0),
+                (40.0, 270.0, 380.0),
+            ],
+            events: Vec::new(),
+            tuned: Some((2.51, [127.5, 72.25, 50.0, 20.0, 20.0], [70.0, 49.0, 50.0, 0.26, 0.2])),
         },
         Variant {
             file: "case1-three-points.ron",
             comment: "Case study I, Fig. 6.4(a): only three control points; the span from the first to the second cuts the left corner and leaves the CFV.",
             control_points: three.clone(),
             events: Vec::new(),
+            tuned: None,
         },
         Variant {
             file: "case1-three-points-insert.ron",
             comment: "Case study I, Fig. 6.4(b)-(d): the three-point task plus a scripted probe log: the probe moves to the left corner (the gap is highlighted, eq. 4.4) and Insert adds a control point there.",
             control_points: three,
             events: vec![(0.0, CORNER, None), (0.5, CORNER, Some("Insert"))],
+            tuned: None,
         },
     ]
 }
@@ -160,13 +180,19 @@ fn render(v: &Variant) -> String {
         }
         s.push_str("    ],\n");
     }
-    s.push_str("    plan: (segments: 200, kappa_tau: 0.631, kappa_v: 2.51, ladder: true, period_s: 0.01),\n");
+    let kappa_tau = v.tuned.map_or(0.631, |t| t.0);
+    let _ = writeln!(s, "    plan: (segments: 200, kappa_tau: {kappa_tau}, kappa_v: 2.51, ladder: true, period_s: 0.01),");
     // §4.5.3 on the thesis ladder at the 10 ms ACL tick, PD with gravity
     // feed-forward: with the plain PD the arm sags until the error builds the
     // holding torque, and no κ_τ of the ladder completes (the time-optimal
     // plan keeps the shoulder within 1 % of its 10 N·m bound at κ_τ = 2.51);
     // see pipeline/README.md.
-    s.push_str("    simulation: (law: PdGravity),\n");
+    match v.tuned {
+        Some((_, kp, kd)) => {
+            let _ = writeln!(s, "    simulation: (law: PdGravity, kp: Some({kp:?}), kd: Some({kd:?})),");
+        }
+        None => s.push_str("    simulation: (law: PdGravity),\n"),
+    }
     s.push_str(")\n");
     s
 }
@@ -176,7 +202,7 @@ fn tasks_dir() -> PathBuf {
 }
 
 #[test]
-#[ignore = "rewrites assets/tasks/case1-*.ron; run with --ignored after changing the generator"]
+#[ignore = "rewrites assets/tasks/case1-*.ron and demo-pick-and-place.ron; run with --ignored after changing the generator"]
 fn generate_case1_tasks() {
     for v in variants() {
         let p = tasks_dir().join(v.file);
