@@ -241,10 +241,13 @@ fn apply_view(
     window: Query<&Window, With<PrimaryWindow>>,
     mut camera: Query<(&mut Camera, &mut Projection, &mut Transform, &mut Tonemapping), With<ViewportCamera>>,
     mut background: Query<&mut Visibility, With<ArBackground>>,
+    free: Option<Res<crate::status_bar::FreeArea>>,
 ) {
     let Ok((mut cam, mut projection, mut transform, mut tonemapping)) = camera.single_mut() else {
         return;
     };
+    // The part of the window the egui bars leave (the whole window without them).
+    let free = free.and_then(|f| f.0);
     let ar_on = *mode == ViewMode::Ar;
     for mut v in &mut background {
         let want = if ar_on { Visibility::Inherited } else { Visibility::Hidden };
@@ -266,7 +269,9 @@ fn apply_view(
                 *transform = t;
             }
             if let Ok(w) = window.single() {
-                let (pos, size) = letterbox(w.physical_size(), ar.size);
+                let (origin, avail) = free.unwrap_or((UVec2::ZERO, w.physical_size()));
+                let (pos, size) = letterbox(avail, ar.size);
+                let pos = origin + pos;
                 let same = cam.viewport.as_ref().is_some_and(|v| v.physical_position == pos && v.physical_size == size);
                 if !same {
                     cam.viewport = Some(Viewport { physical_position: pos, physical_size: size, ..default() });
@@ -277,8 +282,16 @@ fn apply_view(
             if matches!(&*projection, Projection::Custom(_)) {
                 *projection = Projection::Perspective(PerspectiveProjection::default());
                 *tonemapping = Tonemapping::default();
-                cam.viewport = None;
                 *transform = orbit.transform();
+            }
+            let want = free.map(|(pos, size)| Viewport { physical_position: pos, physical_size: size, ..default() });
+            let same = match (&cam.viewport, &want) {
+                (Some(a), Some(b)) => a.physical_position == b.physical_position && a.physical_size == b.physical_size,
+                (None, None) => true,
+                _ => false,
+            };
+            if !same {
+                cam.viewport = want;
             }
         }
     }

@@ -46,6 +46,25 @@ pub struct EditOptions {
     pub cell: Option<PathBuf>,
 }
 
+/// The camera egui draws with: the whole window, after the 3-D view, only UI.
+fn spawn_ui_camera(mut commands: Commands, mut settings: ResMut<bevy_egui::EguiGlobalSettings>) {
+    settings.auto_create_primary_context = false;
+    commands.spawn((
+        bevy_egui::PrimaryEguiContext,
+        Camera2d,
+        bevy::camera::visibility::RenderLayers::none(),
+        Camera {
+            order: 1,
+            output_mode: bevy::camera::CameraOutputMode::Write {
+                blend_state: Some(bevy::render::render_resource::BlendState::ALPHA_BLENDING),
+                clear_color: ClearColorConfig::None,
+            },
+            clear_color: ClearColorConfig::Custom(Color::NONE),
+            ..default()
+        },
+    ));
+}
+
 /// Runs the editor until the window closes. Returns the app's exit status.
 pub fn run(registry: Arc<Registry>, selection: Selection, options: EditOptions) -> AppExit {
     build_app(registry, selection, options).run()
@@ -67,6 +86,9 @@ pub fn build_app(registry: Arc<Registry>, selection: Selection, options: EditOpt
     // A camera tracker takes tens of ms per stereo pair: never on the frame.
     .insert_resource(TrackerPolling::Background { hz: 30 })
     .add_plugins(EguiPlugin::default())
+    // egui draws on a camera of its own over the whole window, so the 3-D
+    // view's viewport can be the part the bars leave (see `status_bar`).
+    .add_systems(Startup, spawn_ui_camera)
     .add_plugins(ProvidersPlugin {
         registry: registry.clone(),
         selection,
@@ -83,7 +105,8 @@ pub fn build_app(registry: Arc<Registry>, selection: Selection, options: EditOpt
         app.add_systems(bevy_egui::EguiPrimaryContextPass, empty_egui_pass);
     } else {
         app.add_plugins((PanelsPlugin, PlanningPanelsPlugin, crate::cell_setup::CellSetupPlugin { cell_file: options.cell.clone() }))
-            .add_systems(bevy_egui::EguiPrimaryContextPass, crate::cell_setup::cell_setup_panel.run_if(crate::panels::panel_shown(rpar_study::Panel::CellSetup)))
+            .add_plugins(crate::status_bar::StatusBarPlugin)
+            .add_systems(bevy_egui::EguiPrimaryContextPass, crate::cell_setup::cell_setup_panel.run_if(crate::panels::panel_shown(rpar_study::Panel::CellSetup)).in_set(crate::panels::PanelsSet))
             .add_systems(Update, crate::cell_setup::draw_measured_base);
     }
     if let Some(path) = options.screenshot {

@@ -36,6 +36,7 @@ pub mod resolve;
 pub mod robot_view;
 pub mod session;
 pub mod spike_gate;
+pub mod status_bar;
 pub mod study;
 pub mod study_panel;
 #[cfg(test)]

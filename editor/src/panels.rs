@@ -19,10 +19,15 @@ impl Plugin for PanelsPlugin {
             .add_systems(Update, toggle_help)
             .add_systems(
                 EguiPrimaryContextPass,
-                (plugin_panel.run_if(panel_shown(Panel::Plugins)), workflow_panel.run_if(panel_shown(Panel::Workflow)), help_overlay),
+                (plugin_panel.run_if(panel_shown(Panel::Plugins)), workflow_panel.run_if(panel_shown(Panel::Workflow)), help_overlay).in_set(PanelsSet),
             );
     }
 }
+
+/// The egui pass systems that draw windows (after the status bar, so they
+/// stay clear of it).
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PanelsSet;
 
 /// The panels a restricted session shows (`None`: every panel), e.g. a
 /// user-study profile's.

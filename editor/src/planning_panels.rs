@@ -51,9 +51,10 @@ impl Plugin for PlanningPanelsPlugin {
                     trajectory::trajectory_panel.run_if(panel_shown(Panel::Trajectory)),
                     simulation::simulation_panel.run_if(panel_shown(Panel::Simulation)),
                     export::export_panel.run_if(panel_shown(Panel::Export)),
-                ),
+                )
+                    .in_set(crate::panels::PanelsSet),
             );
-        app.init_resource::<robot::RobotPanel>().add_systems(EguiPrimaryContextPass, robot::robot_panel.run_if(panel_shown(Panel::RobotModel)));
+        app.init_resource::<robot::RobotPanel>().add_systems(EguiPrimaryContextPass, robot::robot_panel.run_if(panel_shown(Panel::RobotModel)).in_set(crate::panels::PanelsSet));
     }
 }
 

@@ -110,6 +110,17 @@ fn read_png(path: &std::path::Path) -> (u32, u32, Vec<[u8; 3]>) {
 #[cfg(feature = "tracker-markercube")]
 #[test]
 fn ar_view_overlays_the_base_within_two_pixels() {
+    ar_base_marker(true);
+}
+
+/// With the panels shown the AR view letterboxes into the window above the
+/// status bar (24 px): the base lands where the registration puts it in that area.
+#[test]
+fn ar_view_keeps_its_registration_above_the_status_bar() {
+    ar_base_marker(false);
+}
+
+fn ar_base_marker(hide_panels: bool) {
     if std::env::var_os("DISPLAY").is_none() {
         assert!(std::env::var_os("RPAR_REQUIRE_DISPLAY").is_none(), "RPAR_REQUIRE_DISPLAY is set but there is no DISPLAY");
         eprintln!("skipped: no DISPLAY (run under xvfb-run to render)");
@@ -117,13 +128,16 @@ fn ar_view_overlays_the_base_within_two_pixels() {
     }
     let assets = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../assets/tracking"));
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
-    let png = dir.join("edit-ar.png");
+    let png = dir.join(if hide_panels { "edit-ar.png" } else { "edit-ar-panels.png" });
     let _ = std::fs::remove_file(&png);
-    let out = rpar()
-        // No task: the case study's obstacle stands between the camera and
-        // the base; the test is about where the base lands.
-        .args(["edit", "--no-task", "--hide-panels", "--size", "1024x768", "--screenshot-frame", "40", "--screenshot"])
-        .arg(&png)
+    let mut cmd = rpar();
+    // No task: the case study's obstacle stands between the camera and
+    // the base; the test is about where the base lands.
+    cmd.args(["edit", "--no-task", "--size", "1024x768", "--screenshot-frame", "40", "--screenshot"]).arg(&png);
+    if hide_panels {
+        cmd.arg("--hide-panels");
+    }
+    let out = cmd
         .env("RPAR_AUTOSAVE_DIR", dir.join("autosave"))
         .output()
         .expect("run rpar");
@@ -135,6 +149,11 @@ fn ar_view_overlays_the_base_within_two_pixels() {
     let k = rpar_tracker_markercube::StereoRig::bumblebee2_like().left.matrix();
     let p = reg.t_c_b.iso * nalgebra::Point3::origin();
     let (u, v) = (k[(0, 0)] * p.x / p.z + k[(0, 2)], k[(1, 1)] * p.y / p.z + k[(1, 2)]);
+    // The AR view: the image letterboxed into the window, or into the part above the status bar.
+    let free_h = if hide_panels { 768.0 } else { 768.0 - 24.0 };
+    let scale: f64 = (1024.0f64 / 1024.0).min(free_h / 768.0);
+    let (ox, oy) = (((1024.0 - (1024.0 * scale).round()) / 2.0).floor(), ((free_h - (768.0 * scale).round()) / 2.0).floor());
+    let (u, v) = (ox + scale * u, oy + scale * v);
     // The marker colour (sRGB 255, 0, 128) appears nowhere else.
     let marker: Vec<(f64, f64)> = pixels
         .iter()

@@ -1,0 +1,213 @@
+//! The status bar along the bottom of the window: the tracker (tracking /
+//! stale / lost, its pose rate), the plan (computing / current / stale, its
+//! time, the gap to the time-optimal duration), the active providers and the
+//! session file with its unsaved state. The 3-D and AR views use the window
+//! above it (`FreeArea`), so the bar never covers them.
+
+use std::collections::VecDeque;
+
+use bevy::prelude::*;
+use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
+use rpar_sdk::{ProviderKind, TrackerStatus};
+
+use crate::interaction::ProbeState;
+use crate::providers::Providers;
+use crate::replan::PlanState;
+use crate::session::EditorSession;
+
+/// The status bar and the free area it leaves.
+pub struct StatusBarPlugin;
+
+impl Plugin for StatusBarPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<PoseRate>().init_resource::<FreeArea>().add_systems(Update, count_poses).add_systems(EguiPrimaryContextPass, status_bar.before(crate::panels::PanelsSet));
+    }
+}
+
+/// Height of the bar (points).
+const BAR_HEIGHT: f32 = 24.0;
+
+/// The part of the window the egui bars leave for the 3-D view, in physical
+/// pixels (`None`: the whole window).
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct FreeArea(pub Option<(UVec2, UVec2)>);
+
+/// Fresh poses over the last second, for the tracker's rate.
+#[derive(Resource, Debug, Default)]
+pub struct PoseRate {
+    stamps: VecDeque<f64>,
+    last: Option<f64>,
+}
+
+impl PoseRate {
+    /// Records a fresh pose stamped `t` (s); repeated stamps count once.
+    pub fn record(&mut self, t: f64) {
+        if self.last == Some(t) {
+            return;
+        }
+        self.last = Some(t);
+        self.stamps.push_back(t);
+        while self.stamps.front().is_some_and(|s| t - s > 1.0) {
+            self.stamps.pop_front();
+        }
+    }
+
+    /// Poses per second over the last second.
+    pub fn hz(&self, now: f64) -> f64 {
+        self.stamps.iter().filter(|s| now - **s <= 1.0).count() as f64
+    }
+}
+
+fn count_poses(probe: Res<ProbeState>, mut rate: ResMut<PoseRate>) {
+    if let Some(p) = probe.pose.as_ref().filter(|p| !p.stale) {
+        rate.record(p.stamp);
+    }
+}
+
+/// The bar's four fields.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StatusFields {
+    /// Tracker state and rate.
+    pub tracker: String,
+    /// Plan state, time and gap.
+    pub plan: String,
+    /// Active providers.
+    pub providers: String,
+    /// Session file and unsaved state.
+    pub session: String,
+}
+
+/// What the plan is doing, for [`status_fields`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanStatus {
+    /// Nothing requested yet.
+    None,
+    /// A job runs; the shown result (if any) is older than the request.
+    Computing,
+    /// The shown result belongs to the newest request.
+    Current {
+        /// Wall time of the job (ms).
+        ms: f64,
+        /// The exact gap to the time-optimal duration, when the optimiser reported T*.
+        gap: Option<String>,
+        /// The plan failed: why.
+        failed: Option<String>,
+    },
+    /// The shown result is older than the newest request and no job runs.
+    Stale,
+}
+
+/// The bar's text from plain data (tested without a window); `providers`
+/// are the active providers' names.
+pub fn status_fields(tracker: Option<&TrackerStatus>, stale: bool, hz: f64, plan: &PlanStatus, providers: &[String], session: Option<&str>, dirty: bool) -> StatusFields {
+    let tracker = match tracker {
+        None => "tracker: none".to_owned(),
+        Some(TrackerStatus::Idle) => "tracker: starting".to_owned(),
+        Some(TrackerStatus::Tracking) if stale => format!("tracker: stale ({hz:.0} Hz)"),
+        Some(TrackerStatus::Tracking) => format!("tracker: tracking, {hz:.0} Hz"),
+        Some(TrackerStatus::Lost { since_s }) => format!("tracker: lost for {since_s:.1} s"),
+        Some(TrackerStatus::Failed(why)) => format!("tracker: failed: {why}"),
+    };
+    let plan = match plan {
+        PlanStatus::None => "plan: none yet".to_owned(),
+        PlanStatus::Computing => "plan: computing…".to_owned(),
+        PlanStatus::Stale => "plan: stale (edit pending)".to_owned(),
+        PlanStatus::Current { ms, failed: Some(why), .. } => format!("plan: failed in {ms:.0} ms: {why}"),
+        PlanStatus::Current { ms, gap: Some(g), .. } => format!("plan: current, {ms:.0} ms, {g}"),
+        PlanStatus::Current { ms, gap: None, .. } => format!("plan: current, {ms:.0} ms"),
+    };
+    let providers = if providers.is_empty() { "providers: none".to_owned() } else { providers.join(" · ") };
+    let session = match session {
+        Some(file) => format!("{file}{}", if dirty { " — unsaved changes" } else { "" }),
+        None if dirty => "new session — unsaved changes".to_owned(),
+        None => "no session file".to_owned(),
+    };
+    StatusFields { tracker, plan, providers, session }
+}
+
+fn plan_status(state: &PlanState) -> PlanStatus {
+    match &state.current {
+        None if state.is_running() => PlanStatus::Computing,
+        None => PlanStatus::None,
+        Some(_) if state.is_running() => PlanStatus::Computing,
+        Some((generation, _)) if *generation != state.requested => PlanStatus::Stale,
+        Some((_, Err(why))) => PlanStatus::Current { ms: 0.0, gap: None, failed: Some(why.clone()) },
+        Some((_, Ok(o))) => {
+            let gap = o.trajectory().filter(|t| t.t_star.is_some()).map(|t| crate::planning_panels::Figures::of(t).gap_text());
+            PlanStatus::Current { ms: o.compute_ms, gap, failed: None }
+        }
+    }
+}
+
+fn status_bar(
+    mut contexts: EguiContexts,
+    probe: Res<ProbeState>,
+    rate: Res<PoseRate>,
+    state: Res<PlanState>,
+    providers: Res<Providers>,
+    es: Res<EditorSession>,
+    time: Res<Time>,
+    mut free: ResMut<FreeArea>,
+) -> Result {
+    let ctx = contexts.ctx_mut()?;
+    let now = probe.pose.as_ref().map_or(time.elapsed_secs_f64(), |p| p.stamp.max(rate.last.unwrap_or(0.0)));
+    let ids: Vec<String> = ProviderKind::ALL.iter().filter_map(|k| providers.id(*k)).map(|i| i.name().to_owned()).collect();
+    let file = es.session.as_ref().and_then(|s| s.path.as_ref()).map(|p| p.display().to_string());
+    let f = status_fields(probe.status.as_ref(), probe.pose.as_ref().is_some_and(|p| p.stale), rate.hz(now), &plan_status(&state), &ids, file.as_deref(), es.dirty);
+    // A bar across the bottom of the window; the 3-D view gets the rest.
+    let mut root = egui::Ui::new(ctx.clone(), "status-root".into(), egui::UiBuilder::new().layer_id(egui::LayerId::background()).max_rect(ctx.viewport_rect()));
+    egui::Panel::bottom("status-bar").exact_size(BAR_HEIGHT).resizable(false).show(&mut root, |ui| {
+        ui.horizontal_centered(|ui| {
+            ui.label(&f.tracker);
+            ui.separator();
+            ui.label(&f.plan);
+            ui.separator();
+            ui.label(&f.session);
+            ui.separator();
+            ui.weak(&f.providers);
+        });
+    });
+    let rect = root.available_rect_before_wrap();
+    let ppp = ctx.pixels_per_point();
+    let pos = UVec2::new((rect.min.x * ppp).round().max(0.0) as u32, (rect.min.y * ppp).round().max(0.0) as u32);
+    let size = UVec2::new((rect.width() * ppp).round().max(1.0) as u32, (rect.height() * ppp).round().max(1.0) as u32);
+    let area = FreeArea(Some((pos, size)));
+    if *free != area {
+        *free = area;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fields_say_what_runs_and_what_is_stale() {
+        let ids = vec!["scorbot-er7".to_owned(), "virtual".to_owned()];
+        let current = PlanStatus::Current { ms: 12.4, gap: Some("10.23 % slower than the time-optimal 2.256 s".into()), failed: None };
+        let f = status_fields(Some(&TrackerStatus::Tracking), false, 29.6, &current, &ids, Some("demo.ron"), true);
+        assert_eq!(f.tracker, "tracker: tracking, 30 Hz");
+        assert_eq!(f.plan, "plan: current, 12 ms, 10.23 % slower than the time-optimal 2.256 s");
+        assert_eq!(f.providers, "scorbot-er7 · virtual");
+        assert_eq!(f.session, "demo.ron — unsaved changes");
+        let f = status_fields(Some(&TrackerStatus::Lost { since_s: 1.25 }), true, 0.0, &PlanStatus::Stale, &[], None, false);
+        assert_eq!((f.tracker.as_str(), f.plan.as_str(), f.providers.as_str(), f.session.as_str()), ("tracker: lost for 1.2 s", "plan: stale (edit pending)", "providers: none", "no session file"));
+        assert_eq!(status_fields(Some(&TrackerStatus::Tracking), true, 3.0, &PlanStatus::Computing, &[], None, true).tracker, "tracker: stale (3 Hz)");
+        assert_eq!(status_fields(None, false, 0.0, &PlanStatus::Computing, &[], None, true).plan, "plan: computing…");
+        let failed = PlanStatus::Current { ms: 3.0, gap: None, failed: Some("no path".into()) };
+        assert_eq!(status_fields(Some(&TrackerStatus::Failed("camera gone".into())), false, 0.0, &failed, &[], None, false).tracker, "tracker: failed: camera gone");
+    }
+
+    #[test]
+    fn the_pose_rate_counts_fresh_poses_of_the_last_second() {
+        let mut r = PoseRate::default();
+        for k in 0..90 {
+            r.record(f64::from(k) / 30.0);
+            r.record(f64::from(k) / 30.0); // the same pose polled twice counts once
+        }
+        let now = 89.0 / 30.0;
+        assert!((r.hz(now) - 31.0).abs() <= 1.0, "{}", r.hz(now));
+        assert_eq!(r.hz(now + 5.0), 0.0);
+    }
+}
