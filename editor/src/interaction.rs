@@ -177,6 +177,9 @@ pub struct TrackerFeed {
     pub registration: Option<rpar_sdk::Pose>,
     /// The tracker's running or last finished commissioning step (the cell setup panel).
     pub setup: Option<rpar_sdk::setup::SetupProgress>,
+    /// Fresh poses per second the background poller received over the last
+    /// second (`None` when the tracker is polled every frame).
+    pub rate_hz: Option<f64>,
 }
 
 /// One poll's results.
@@ -186,11 +189,12 @@ struct Polled {
     view: Option<rpar_sdk::CameraView>,
     registration: Option<rpar_sdk::Pose>,
     setup: Option<rpar_sdk::setup::SetupProgress>,
+    rate_hz: Option<f64>,
 }
 
 fn poll_once(tracker: &mut dyn rpar_sdk::Tracker, now: f64) -> Polled {
     let pose = tracker.poll(now);
-    Polled { pose, status: tracker.status(), view: tracker.camera_view(), registration: tracker.registration(), setup: tracker.setup_progress() }
+    Polled { pose, status: tracker.status(), view: tracker.camera_view(), registration: tracker.registration(), setup: tracker.setup_progress(), rate_hz: None }
 }
 
 /// The background poller: the newest result waits in `latest` until the
@@ -221,6 +225,8 @@ fn start_worker(providers: &Providers, hz: u32) -> Option<TrackerWorker> {
     let period = std::time::Duration::from_secs_f64(1.0 / f64::from(hz.max(1)));
     let started = std::time::Instant::now();
     let spawned = std::thread::Builder::new().name("rpar-tracker".into()).spawn(move || {
+        // Fresh poses of the last second (the tracker's rate, independent of the frame rate).
+        let mut fresh = std::collections::VecDeque::new();
         while !halt.load(std::sync::atomic::Ordering::Relaxed) {
             let t0 = std::time::Instant::now();
             let polled = {
@@ -234,9 +240,18 @@ fn start_worker(providers: &Providers, hz: u32) -> Option<TrackerWorker> {
                         view: None,
                         registration: None,
                         setup: None,
+                        rate_hz: None,
                     },
                 }
             };
+            let mut polled = polled;
+            if matches!(&polled.pose, Ok(Some(p)) if !p.stale) {
+                fresh.push_back(std::time::Instant::now());
+            }
+            while fresh.front().is_some_and(|t| t.elapsed().as_secs_f64() > 1.0) {
+                fresh.pop_front();
+            }
+            polled.rate_hz = Some(fresh.len() as f64);
             let failed = matches!(polled.status, TrackerStatus::Failed(_));
             *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(polled);
             if failed {
@@ -327,6 +342,9 @@ fn poll_tracker(
     }
     if polled.setup != feed.setup {
         feed.setup = polled.setup;
+    }
+    if polled.rate_hz != feed.rate_hz {
+        feed.rate_hz = polled.rate_hz;
     }
     if polled.registration != feed.registration {
         feed.registration = polled.registration;

@@ -32,7 +32,8 @@ const BAR_HEIGHT: f32 = 24.0;
 #[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
 pub struct FreeArea(pub Option<(UVec2, UVec2)>);
 
-/// Fresh poses over the last second, for the tracker's rate.
+/// Fresh poses the editor saw over the last second: the tracker's rate when
+/// it is polled every frame (a background poller reports its own rate).
 #[derive(Resource, Debug, Default)]
 pub struct PoseRate {
     stamps: VecDeque<f64>,
@@ -143,6 +144,7 @@ fn status_bar(
     mut contexts: EguiContexts,
     probe: Res<ProbeState>,
     rate: Res<PoseRate>,
+    feed: Res<crate::interaction::TrackerFeed>,
     state: Res<PlanState>,
     providers: Res<Providers>,
     es: Res<EditorSession>,
@@ -153,7 +155,7 @@ fn status_bar(
     let now = probe.pose.as_ref().map_or(time.elapsed_secs_f64(), |p| p.stamp.max(rate.last.unwrap_or(0.0)));
     let ids: Vec<String> = ProviderKind::ALL.iter().filter_map(|k| providers.id(*k)).map(|i| i.name().to_owned()).collect();
     let file = es.session.as_ref().and_then(|s| s.path.as_ref()).map(|p| p.display().to_string());
-    let f = status_fields(probe.status.as_ref(), probe.pose.as_ref().is_some_and(|p| p.stale), rate.hz(now), &plan_status(&state), &ids, file.as_deref(), es.dirty);
+    let f = status_fields(probe.status.as_ref(), probe.pose.as_ref().is_some_and(|p| p.stale), feed.rate_hz.unwrap_or_else(|| rate.hz(now)), &plan_status(&state), &ids, file.as_deref(), es.dirty);
     // A bar across the bottom of the window; the 3-D view gets the rest.
     let mut root = egui::Ui::new(ctx.clone(), "status-root".into(), egui::UiBuilder::new().layer_id(egui::LayerId::background()).max_rect(ctx.viewport_rect()));
     egui::Panel::bottom("status-bar").exact_size(BAR_HEIGHT).resizable(false).show(&mut root, |ui| {
