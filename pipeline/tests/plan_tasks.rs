@@ -94,34 +94,25 @@ struct Variant {
 /// The corner point the insertion adds (and the six-point path uses).
 const CORNER: (f64, f64, f64) = (-36.0, 270.0, 418.0);
 
+/// The six control points of case study I (and of the demo).
+fn six_points() -> Vec<(f64, f64, f64)> {
+    vec![(-40.0, 270.0, 380.0), CORNER, (-15.0, 270.0, 425.0), (15.0, 270.0, 425.0), (36.0, 270.0, 418.0), (40.0, 270.0, 380.0)]
+}
+
 fn variants() -> Vec<Variant> {
     let three = vec![(-40.0, 270.0, 335.0), (0.0, 270.0, 422.0), (36.0, 270.0, 418.0)];
     vec![
         Variant {
             file: "case1-pick-and-place.ron",
             comment: "Case study I (§6.3.1, Fig. 6.3): six control points up the left column, over the block along the arc, down the right column.",
-            control_points: vec![
-                (-40.0, 270.0, 380.0),
-                CORNER,
-                (-15.0, 270.0, 425.0),
-                (15.0, 270.0, 425.0),
-                (36.0, 270.0, 418.0),
-                (40.0, 270.0, 380.0),
-            ],
+            control_points: six_points(),
             events: Vec::new(),
             tuned: None,
         },
         Variant {
             file: "demo-pick-and-place.ron",
             comment: "The demo `rpar edit` opens: case study I at the κ_τ and PD gains the §4.5.3 loop of `rpar plan assets/tasks/case1-pick-and-place.ron` ends with (κ_τ = 2.51, try 5: completed, max m_u 0.997), so the first plan executes.",
-            control_points: vec![
-                (-40.0, 270.0, 380.0),
-                CORNER,
-                (-15.0, 270.0, 425.0),
-                (15.0, 270.0, 425.0),
-                (36.0, 270.0, 418.0),
-                (40.0, 270.0, 380.0),
-            ],
+            control_points: six_points(),
             events: Vec::new(),
             tuned: Some((2.51, [127.5, 72.25, 50.0, 20.0, 20.0], [70.0, 49.0, 50.0, 0.26, 0.2])),
         },

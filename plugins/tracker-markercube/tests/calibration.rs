@@ -9,7 +9,8 @@ use rpar_tracker_markercube::pose::CubePoseEstimator;
 use rpar_tracker_markercube::stereo_rig::{Side, StereoRig};
 use rpar_tracker_markercube::synthetic::{Motion, RenderOptions, SequenceConfig, SyntheticSequence};
 
-fn unit(rng: &mut ChaCha8Rng) -> Vector3<f64> {
+/// A random unit vector (rejection sampling in the unit ball).
+pub(crate) fn unit(rng: &mut ChaCha8Rng) -> Vector3<f64> {
     loop {
         let v = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
         if let Some(u) = v.try_normalize(1e-3)

@@ -4,9 +4,10 @@
 //! determine a result.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rpar_sdk::{Frame, Pose};
+use crate::calibration::unit;
 use rpar_tracker_markercube::MarkerCubeError;
 use rpar_tracker_markercube::commission::{calibrate_cube_source, calibrate_tip, calibrate_tip_source, register, register_source};
 use rpar_tracker_markercube::cube::{CubeModel, MarkerModel};
@@ -97,17 +98,6 @@ fn registration_from_one_pair_warns_about_too_few_frames() {
     let report = register_source(&rig, &fid, &CubeModel::default_probe().dictionary, &mut source, 100).expect("one pair");
     assert_eq!(report.frames_used, 1);
     assert!(report.warnings.iter().any(|w| w.contains("only 1 frame")), "{:?}", report.warnings);
-}
-
-fn unit(rng: &mut ChaCha8Rng) -> Vector3<f64> {
-    loop {
-        let v = Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
-        if let Some(u) = v.try_normalize(1e-3)
-            && v.norm() <= 1.0
-        {
-            return u;
-        }
-    }
 }
 
 #[test]
