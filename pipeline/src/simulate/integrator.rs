@@ -48,9 +48,9 @@ impl State {
             Integrator::SemiImplicitEuler => {
                 let a = &mut self.k[1];
                 robot.forward_dynamics_into(&self.q, &self.qd, tau, a)?;
-                for j in 0..self.q.len() {
-                    self.qd[j] += h * a[j];
-                    self.q[j] += h * self.qd[j];
+                for ((q, qd), a) in self.q.iter_mut().zip(self.qd.iter_mut()).zip(a.iter()) {
+                    *qd += h * a;
+                    *q += h * *qd;
                 }
             }
             Integrator::Rk4 => self.rk4(robot, tau, h)?,

@@ -151,7 +151,7 @@ fn rms(v: impl Iterator<Item = f64>) -> f64 {
 /// deviates from the median by more than [`OUTLIER_FACTOR`]× the median
 /// deviation dropped, the rest averaged (chordal mean), composed with `T_M_B`.
 pub fn register(rig: &StereoRig, fiducial: &Fiducial, frames: &[(String, [Vec<Detection>; 2])]) -> Result<RegistrationReport> {
-    if !(fiducial.side_m.is_finite() && fiducial.side_m > 0.0) || !fiducial.t_m_b.is_finite() {
+    if !(fiducial.side_m.is_finite() && fiducial.side_m > 0.0 && fiducial.t_m_b.is_finite()) {
         return Err(MarkerCubeError::Invalid { what: "registration", reason: format!("fiducial {}: side {} m and T_M_B must be finite, side > 0", fiducial.id, fiducial.side_m) });
     }
     let mut seen: Vec<(usize, Isometry3<f64>)> = Vec::new();
@@ -211,7 +211,7 @@ pub fn register(rig: &StereoRig, fiducial: &Fiducial, frames: &[(String, [Vec<De
     let rejected: Vec<String> = (0..seen.len()).filter(|i| !kept.contains(i)).map(|i| frames[seen[i].0].0.clone()).collect();
     let mut warnings = Vec::new();
     if stereo == 0 {
-        warnings.push(format!("the fiducial was never seen by both cameras: the registration rests on single views (depth is the weak axis); place it where both see it"));
+        warnings.push("the fiducial was never seen by both cameras: the registration rests on single views (depth is the weak axis); place it where both see it".to_owned());
     }
     if kept.len() < 5 {
         warnings.push(format!("only {} frame(s) used: record 10–30 pairs with the fiducial still", kept.len()));

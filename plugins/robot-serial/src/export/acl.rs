@@ -215,9 +215,7 @@ impl Exporter for AclExporter {
             return Err(ExportError::PlaceholderCalibration {
                 format: "acl".into(),
                 what: format!("the encoder calibration ({origin})"),
-                hint: format!(
-                    "fill counts_per_90deg (PAR 33–37), direction and home_counts from your controller and set `placeholder: false`, or allow the placeholder explicitly (rpar export/plan --allow-placeholder-calibration) for a program that must not run on a robot"
-                ),
+                hint: "fill counts_per_90deg (PAR 33–37), direction and home_counts from your controller and set `placeholder: false`, or allow the placeholder explicitly (rpar export/plan --allow-placeholder-calibration) for a program that must not run on a robot".to_owned(),
             });
         }
         let counts = self.counts(req)?;
