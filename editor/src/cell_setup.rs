@@ -159,7 +159,7 @@ impl Plugin for CellSetupPlugin {
             let id = app.world().get_resource::<Providers>().and_then(|p| p.id(ProviderKind::Tracker)).map(|i| i.to_string()).unwrap_or_default();
             rpar_sdk::registry::SelectedProvider { id, config: Default::default() }
         });
-        app.insert_resource(CellSetup::new(cell_file, tracker)).add_systems(Update, refresh_setup);
+        app.insert_resource(CellSetup::new(cell_file, tracker)).init_resource::<crate::dock::Dock>().add_systems(Update, refresh_setup);
     }
 }
 
@@ -184,11 +184,10 @@ pub fn draw_measured_base(setup: Res<CellSetup>, mut gizmos: Gizmos) {
 }
 
 /// The "Cell setup" window.
-pub fn cell_setup_panel(mut contexts: EguiContexts, providers: Res<Providers>, mut setup: ResMut<CellSetup>) -> Result {
+pub fn cell_setup_panel(mut contexts: EguiContexts,
+    mut dock: ResMut<crate::dock::Dock>, providers: Res<Providers>, mut setup: ResMut<CellSetup>) -> Result {
     let ctx = contexts.ctx_mut()?;
-    let r = ctx.content_rect();
-    // Below the workflow window, collapsed: it is opened once per cell.
-    egui::Window::new("Cell setup").default_open(false).default_pos([r.left() + 12.0, r.top() + 330.0]).default_width(430.0).show(ctx, |ui| {
+    dock.section(ctx, "Cell setup", |ui| {
         ui.label(format!("cell file: {}{}", setup.cell_file.display(), if setup.cell_file.exists() { "" } else { " (created on save)" }));
         let Some(tracker) = providers.tracker.clone() else {
             ui.weak("no tracker active");

@@ -22,6 +22,7 @@ pub mod cmd_topp;
 pub mod cmd_track;
 #[cfg(feature = "tracker-markercube")]
 pub mod cmd_cell;
+pub mod dock;
 pub mod edit;
 pub mod frames;
 pub mod headless;

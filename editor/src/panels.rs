@@ -16,6 +16,7 @@ pub struct PanelsPlugin;
 impl Plugin for PanelsPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<HelpVisible>()
+            .init_resource::<crate::dock::Dock>()
             .add_systems(Update, toggle_help)
             .add_systems(
                 EguiPrimaryContextPass,
@@ -70,6 +71,7 @@ fn help_overlay(mut contexts: EguiContexts, help: Res<HelpVisible>) -> Result {
 
 fn workflow_panel(
     mut contexts: EguiContexts,
+    mut dock: ResMut<crate::dock::Dock>,
     mut pending: ResMut<PendingParameters>,
     providers: Res<Providers>,
     step: Res<State<WorkflowStep>>,
@@ -77,10 +79,7 @@ fn workflow_panel(
     probe: Res<ProbeState>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
-    egui::Window::new("Workflow")
-        .default_pos([12.0, 44.0])
-        .resizable(false)
-        .show(ctx, |ui| {
+    dock.section(ctx, "Workflow", |ui| {
             match &providers.mode {
                 Some(mode) => {
                     let (steps, parameters) = {
@@ -150,15 +149,12 @@ fn parameter_editors(ui: &mut egui::Ui, parameters: &[rpar_sdk::mode::Parameter]
 
 fn plugin_panel(
     mut contexts: EguiContexts,
+    mut dock: ResMut<crate::dock::Dock>,
     registry: Res<ProviderRegistry>,
     providers: Res<Providers>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
-    egui::Window::new("Plugins")
-        .default_pos([12.0, 12.0])
-        .default_open(false)
-        .resizable(false)
-        .show(ctx, |ui| {
+    dock.section(ctx, "Plugins", |ui| {
             egui::Grid::new("providers").striped(true).show(ui, |ui| {
                 for kind in ProviderKind::ALL {
                     ui.strong(kind.prefix());

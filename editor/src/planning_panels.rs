@@ -39,6 +39,7 @@ pub struct PlanningPanelsPlugin;
 impl Plugin for PlanningPanelsPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<PanelActions>()
+            .init_resource::<crate::dock::Dock>()
             .init_resource::<trajectory::TrajectoryPanel>()
             .init_resource::<simulation::SimulationPanel>()
             .init_resource::<export::ExportPanel>()
@@ -160,12 +161,6 @@ fn stale_banner(ui: &mut egui::Ui, shown: &ShownPlan<'_>, running: bool) {
     if let ShownPlan::Failed { message, .. } = shown {
         ui.colored_label(egui::Color32::LIGHT_RED, format!("plan failed: {message}"));
     }
-}
-
-/// Top-left corner of a window in the right column, `y` from the top.
-fn right_column(ctx: &egui::Context, width: f32, y: f32) -> egui::Pos2 {
-    let r = ctx.content_rect();
-    egui::pos2((r.right() - width - 12.0).max(r.left()), r.top() + y)
 }
 
 /// Trajectory end time and control period of the current result (for stepping).

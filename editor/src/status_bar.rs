@@ -2,7 +2,8 @@
 //! stale / lost, its pose rate), the plan (computing / current / stale, its
 //! time, the gap to the time-optimal duration), the active providers and the
 //! session file with its unsaved state. The 3-D and AR views use the window
-//! above it (`FreeArea`), so the bar never covers them.
+//! above it and left of the docked panels ([`crate::dock`]; `FreeArea`), so
+//! neither ever covers them.
 
 use std::collections::VecDeque;
 
@@ -150,6 +151,7 @@ fn status_bar(
     es: Res<EditorSession>,
     time: Res<Time>,
     mut free: ResMut<FreeArea>,
+    dock: Option<ResMut<crate::dock::Dock>>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     let now = probe.pose.as_ref().map_or(time.elapsed_secs_f64(), |p| p.stamp.max(rate.last.unwrap_or(0.0)));
@@ -169,6 +171,10 @@ fn status_bar(
             ui.weak(&f.providers);
         });
     });
+    // The docked panels at the right, above the bar.
+    if let Some(mut dock) = dock {
+        dock.layout(&mut root);
+    }
     let rect = root.available_rect_before_wrap();
     let ppp = ctx.pixels_per_point();
     let pos = UVec2::new((rect.min.x * ppp).round().max(0.0) as u32, (rect.min.y * ppp).round().max(0.0) as u32);

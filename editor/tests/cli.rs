@@ -113,10 +113,12 @@ fn ar_view_overlays_the_base_within_two_pixels() {
     ar_base_marker(true);
 }
 
-/// With the panels shown the AR view letterboxes into the window above the
-/// status bar (24 px): the base lands where the registration puts it in that area.
+/// With the panels shown the AR view letterboxes into the part of the window
+/// the docked column (440 px at the right) and the status bar (24 px) leave:
+/// the base lands where the registration puts it in that area, which keeps
+/// ≥ 60 % of a 1280×800 window.
 #[test]
-fn ar_view_keeps_its_registration_above_the_status_bar() {
+fn ar_view_keeps_its_registration_beside_the_docked_panels() {
     ar_base_marker(false);
 }
 
@@ -133,7 +135,9 @@ fn ar_base_marker(hide_panels: bool) {
     let mut cmd = rpar();
     // No task: the case study's obstacle stands between the camera and
     // the base; the test is about where the base lands.
-    cmd.args(["edit", "--no-task", "--size", "1024x768", "--screenshot-frame", "40", "--screenshot"]).arg(&png);
+    let (win_w, win_h) = if hide_panels { (1024.0, 768.0) } else { (1280.0, 800.0) };
+    let size = format!("{win_w}x{win_h}");
+    cmd.args(["edit", "--no-task", "--size", &size, "--screenshot-frame", "40", "--screenshot"]).arg(&png);
     if hide_panels {
         cmd.arg("--hide-panels");
     }
@@ -143,16 +147,20 @@ fn ar_base_marker(hide_panels: bool) {
         .expect("run rpar");
     assert!(out.status.success(), "rpar edit failed: {}", String::from_utf8_lossy(&out.stderr));
     let (w, h, pixels) = read_png(&png);
-    assert_eq!((w, h), (1024, 768));
+    assert_eq!((f64::from(w), f64::from(h)), (win_w, win_h));
     // Expected: the base origin through the demo registration and the rig's left K.
     let reg = rpar_tracker_markercube::registration::Registration::load(&assets.join("registration-demo.json")).expect("registration");
     let k = rpar_tracker_markercube::StereoRig::bumblebee2_like().left.matrix();
     let p = reg.t_c_b.iso * nalgebra::Point3::origin();
     let (u, v) = (k[(0, 0)] * p.x / p.z + k[(0, 2)], k[(1, 1)] * p.y / p.z + k[(1, 2)]);
-    // The AR view: the image letterboxed into the window, or into the part above the status bar.
-    let free_h = if hide_panels { 768.0 } else { 768.0 - 24.0 };
-    let scale: f64 = (1024.0f64 / 1024.0).min(free_h / 768.0);
-    let (ox, oy) = (((1024.0 - (1024.0 * scale).round()) / 2.0).floor(), ((free_h - (768.0 * scale).round()) / 2.0).floor());
+    // The AR view: the 1024×768 image letterboxed into the window, or into
+    // the part left of the dock and above the status bar.
+    let (free_w, free_h): (f64, f64) = if hide_panels { (win_w, win_h) } else { (win_w - 440.0, win_h - 24.0) };
+    if !hide_panels {
+        assert!(free_w * free_h >= 0.6 * win_w * win_h, "the view keeps {:.1} % of the window", 100.0 * free_w * free_h / (win_w * win_h));
+    }
+    let scale: f64 = (free_w / 1024.0).min(free_h / 768.0);
+    let (ox, oy) = (((free_w - (1024.0 * scale).round()) / 2.0).floor(), ((free_h - (768.0 * scale).round()) / 2.0).floor());
     let (u, v) = (ox + scale * u, oy + scale * v);
     // The marker colour (sRGB 255, 0, 128) appears nowhere else.
     let marker: Vec<(f64, f64)> = pixels
@@ -176,9 +184,14 @@ fn ar_base_marker(hide_panels: bool) {
     let err = ((cu - u).powi(2) + (cv - v).powi(2)).sqrt();
     eprintln!("base marker at ({cu:.2}, {cv:.2}), projected base at ({u:.2}, {v:.2}): {err:.2} px");
     assert!(err <= 2.0, "base marker at ({cu:.2}, {cv:.2}), projected base at ({u:.2}, {v:.2}): {err:.2} px");
-    // The camera image is the background: not the plain clear colour.
-    let background = pixels.iter().filter(|p| p[0] == 28 && p[1] == 31 && p[2] == 36).count();
-    assert!(background < pixels.len() / 10, "the camera image is not shown ({background} clear-colour pixels)");
+    // The camera image is the background of its letterbox: not the plain clear colour.
+    let (iw, ih) = ((1024.0 * scale).round(), (768.0 * scale).round());
+    let inside = |i: usize| {
+        let (x, y) = ((i % w as usize) as f64, (i / w as usize) as f64);
+        x >= ox && x < ox + iw && y >= oy && y < oy + ih
+    };
+    let background = pixels.iter().enumerate().filter(|(i, p)| inside(*i) && p[0] == 28 && p[1] == 31 && p[2] == 36).count();
+    assert!((background as f64) < 0.1 * iw * ih, "the camera image is not shown ({background} clear-colour pixels)");
 }
 
 #[cfg(feature = "robot-serial")]

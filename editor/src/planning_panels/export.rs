@@ -115,6 +115,7 @@ fn with_extension(path: &str, ext: &str) -> String {
 /// The export window.
 pub fn export_panel(
     mut contexts: EguiContexts,
+    mut dock: ResMut<crate::dock::Dock>,
     mut panel: ResMut<ExportPanel>,
     es: Res<EditorSession>,
     state: Res<PlanState>,
@@ -122,8 +123,7 @@ pub fn export_panel(
     study: Option<Res<crate::study::StudyRun>>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
-    let r = ctx.content_rect();
-    egui::Window::new("Export").default_open(false).default_pos([r.center().x + 60.0, r.bottom() - 60.0]).show(ctx, |ui| {
+    dock.section(ctx, "Export", |ui| {
         let Some(robot) = providers.robot() else {
             ui.weak("no robot model active");
             return;

@@ -212,6 +212,7 @@ fn parameters_view(ui: &mut egui::Ui, panel: &mut RobotPanel, robot: &dyn RobotM
 /// The robot model window.
 pub fn robot_panel(
     mut contexts: EguiContexts,
+    mut dock: ResMut<crate::dock::Dock>,
     mut panel: ResMut<RobotPanel>,
     providers: Res<Providers>,
     registry: Res<ProviderRegistry>,
@@ -234,8 +235,7 @@ pub fn robot_panel(
         panel.loaded = Some((key, robot.parameters()));
         panel.edit = None;
     }
-    let r = ctx.content_rect();
-    egui::Window::new("Robot model").default_open(false).default_pos([r.center().x - 150.0, r.bottom() - 60.0]).default_width(480.0).show(ctx, |ui| {
+    dock.section(ctx, "Robot model", |ui| {
         ui.label(format!("{} ({id}), {} DOF", robot.name(), robot.dof()));
         match panel.loaded.as_ref().and_then(|(_, p)| p.clone()) {
             Some(params) => parameters_view(ui, &mut panel, robot.as_ref(), &params, &registry.0),

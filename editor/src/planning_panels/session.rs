@@ -68,6 +68,7 @@ fn load_failure_window(ctx: &egui::Context, failure: &LoadFailure, actions: &mut
 /// The session window, and the "could not open" window when needed.
 pub fn session_panel(
     mut contexts: EguiContexts,
+    mut dock: ResMut<crate::dock::Dock>,
     mut panel: ResMut<SessionPanel>,
     es: Res<EditorSession>,
     time: Res<Time>,
@@ -77,8 +78,7 @@ pub fn session_panel(
     if let Some(f) = &es.load_failure {
         load_failure_window(ctx, f, &mut actions);
     }
-    let r = ctx.content_rect();
-    egui::Window::new("Session").default_pos([r.center().x - 200.0, r.top() + 12.0]).default_width(400.0).show(ctx, |ui| {
+    dock.section(ctx, "Session", |ui| {
         let path = es.session.as_ref().map(|s| s.path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "(never saved)".into()));
         let open = path.is_some();
         ui.label(format!("file: {}", path.unwrap_or_else(|| "no session open".into())));

@@ -16,9 +16,6 @@ use crate::plan_view::Playback;
 use crate::replan::PlanState;
 use crate::session::EditorSession;
 
-/// Width of the simulation window (points).
-const WIDTH: f32 = 460.0;
-
 /// m_u above this (but ≤ 1) is "close to the limit".
 pub const NEAR_LIMIT_MU: f64 = 0.9;
 
@@ -342,6 +339,7 @@ fn hints_list(ui: &mut egui::Ui, hints: &[TuningHint], kappa_v: f64, enabled: bo
 /// The simulation window.
 pub fn simulation_panel(
     mut contexts: EguiContexts,
+    mut dock: ResMut<crate::dock::Dock>,
     es: Res<EditorSession>,
     state: Res<PlanState>,
     playback: Res<Playback>,
@@ -350,9 +348,8 @@ pub fn simulation_panel(
     let ctx = contexts.ctx_mut()?;
     // Bottom left, under "Plugins" and "Workflow"; the right column holds "Trajectory".
     let r = ctx.content_rect();
-    let pos = egui::pos2(r.left() + 12.0, r.top() + r.height() * 0.56);
-    let max_height = (r.height() * 0.44 - 48.0).max(120.0);
-    egui::Window::new("Simulation").default_pos(pos).default_width(WIDTH).show(ctx, |ui| {
+    let max_height = (r.height() * 0.36).clamp(120.0, 320.0);
+    dock.section(ctx, "Simulation", |ui| {
         egui::ScrollArea::vertical().max_height(max_height).min_scrolled_height(max_height).show(ui, |ui| simulation_contents(ui, &es, &state, &playback, &mut actions));
     });
     Ok(())

@@ -8,12 +8,9 @@ use egui_plot::{Legend, Line, Plot, PlotPoints};
 use rpar_sdk::optimizer::{KAPPA_TAU_LADDER, KAPPA_V_LADDER};
 use rpar_sdk::{JointTable, Trajectory};
 
-use super::{PanelAction, PanelActions, ShownPlan, right_column, shown_plan, stale_banner};
+use super::{PanelAction, PanelActions, ShownPlan, shown_plan, stale_banner};
 use crate::replan::{PlanOutcome, PlanState};
 use crate::session::EditorSession;
-
-/// Width of the trajectory window (points).
-const WIDTH: f32 = 460.0;
 
 /// Which plot the panel shows.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -271,15 +268,15 @@ fn results(ui: &mut egui::Ui, panel: &mut TrajectoryPanel, outcome: &PlanOutcome
 /// The trajectory window.
 pub fn trajectory_panel(
     mut contexts: EguiContexts,
+    mut dock: ResMut<crate::dock::Dock>,
     mut panel: ResMut<TrajectoryPanel>,
     es: Res<EditorSession>,
     state: Res<PlanState>,
     mut actions: ResMut<PanelActions>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
-    let pos = right_column(ctx, WIDTH, 12.0);
-    let max_height = (ctx.content_rect().height() - 120.0).max(160.0);
-    egui::Window::new("Trajectory").default_pos(pos).default_width(WIDTH).show(ctx, |ui| {
+    let max_height = (ctx.content_rect().height() * 0.5).clamp(160.0, 480.0);
+    dock.section(ctx, "Trajectory", |ui| {
         egui::ScrollArea::vertical().max_height(max_height).min_scrolled_height(max_height).show(ui, |ui| trajectory_contents(ui, &mut panel, &es, &state, &mut actions));
     });
     Ok(())
