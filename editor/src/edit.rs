@@ -106,7 +106,7 @@ pub fn build_app(registry: Arc<Registry>, selection: Selection, options: EditOpt
     } else {
         app.add_plugins((PanelsPlugin, PlanningPanelsPlugin, crate::cell_setup::CellSetupPlugin { cell_file: options.cell.clone() }))
             .add_plugins(crate::status_bar::StatusBarPlugin)
-            .init_resource::<crate::dock::Dock>()
+            .insert_resource(crate::dock::layout_file().map(crate::dock::Dock::persisted).unwrap_or_default())
             .add_systems(bevy_egui::EguiPrimaryContextPass, crate::cell_setup::cell_setup_panel.run_if(crate::panels::panel_shown(rpar_study::Panel::CellSetup)).in_set(crate::panels::PanelsSet))
             .add_systems(Update, crate::cell_setup::draw_measured_base);
     }

@@ -65,6 +65,7 @@ fn edit_renders_the_viewport() {
     let out = rpar()
         .args(["edit", "--virtual-probe", "--size", "640x400", "--screenshot-frame", "20", "--screenshot"])
         .arg(&png)
+        .env("RPAR_LAYOUT_FILE", dir.join("layout-viewport.ron"))
         .env("RPAR_AUTOSAVE_DIR", dir.join("autosave"))
         .output()
         .expect("run rpar");
@@ -141,7 +142,11 @@ fn ar_base_marker(hide_panels: bool) {
     if hide_panels {
         cmd.arg("--hide-panels");
     }
+    // The default layout, whatever the user's saved one is.
+    let layout = dir.join(if hide_panels { "layout-hidden.ron" } else { "layout-panels.ron" });
+    let _ = std::fs::remove_file(&layout);
     let out = cmd
+        .env("RPAR_LAYOUT_FILE", &layout)
         .env("RPAR_AUTOSAVE_DIR", dir.join("autosave"))
         .output()
         .expect("run rpar");
