@@ -271,11 +271,7 @@ fn apply_view(
             if let Ok(w) = window.single() {
                 let (origin, avail) = free.unwrap_or((UVec2::ZERO, w.physical_size()));
                 let (pos, size) = letterbox(avail, ar.size);
-                let pos = origin + pos;
-                let same = cam.viewport.as_ref().is_some_and(|v| v.physical_position == pos && v.physical_size == size);
-                if !same {
-                    cam.viewport = Some(Viewport { physical_position: pos, physical_size: size, ..default() });
-                }
+                set_viewport(&mut cam, Some((origin + pos, size)));
             }
         }
         _ => {
@@ -284,16 +280,17 @@ fn apply_view(
                 *tonemapping = Tonemapping::default();
                 *transform = orbit.transform();
             }
-            let want = free.map(|(pos, size)| Viewport { physical_position: pos, physical_size: size, ..default() });
-            let same = match (&cam.viewport, &want) {
-                (Some(a), Some(b)) => a.physical_position == b.physical_position && a.physical_size == b.physical_size,
-                (None, None) => true,
-                _ => false,
-            };
-            if !same {
-                cam.viewport = want;
-            }
+            set_viewport(&mut cam, free);
         }
+    }
+}
+
+/// Sets the camera's viewport to `rect` (position, size in physical pixels;
+/// `None`: the whole target), touching the camera only when it changes.
+fn set_viewport(cam: &mut Camera, rect: Option<(UVec2, UVec2)>) {
+    let now = cam.viewport.as_ref().map(|v| (v.physical_position, v.physical_size));
+    if now != rect {
+        cam.viewport = rect.map(|(pos, size)| Viewport { physical_position: pos, physical_size: size, ..default() });
     }
 }
 

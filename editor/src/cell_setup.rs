@@ -5,7 +5,7 @@
 //! stored in the cell file (`rpar_sdk::cell`) — the one `rpar edit --cell`
 //! (or the task's `cell`) opened, or a new one.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, egui};
@@ -119,7 +119,7 @@ impl CellSetup {
             c.tracker.config.options.remove(rpar_sdk::cell::ASSETS_ROOT_OPTION);
             c
         };
-        let dir = self.cell_file.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_owned();
+        let dir = rpar_sdk::cell::folder_of(&self.cell_file).to_owned();
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let mut written = Vec::new();
         for (kind, outcome) in &self.pending {
@@ -264,6 +264,7 @@ pub fn cell_setup_panel(mut contexts: EguiContexts,
 
 #[cfg(test)]
 mod tests {
+    use std::path::Path;
     use std::sync::Arc;
 
     use super::*;

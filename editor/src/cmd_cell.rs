@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 use rpar_builtins::tracker_tools::{self as tools, Fiducial};
-use rpar_sdk::cell::{Cell, CellFiducial};
+use rpar_sdk::cell::{Cell, CellFiducial, folder_of};
 use rpar_sdk::{ProviderConfig, Registry};
 
 /// The options every commissioning command shares.
@@ -108,7 +108,7 @@ fn parse_triple(s: &str) -> Result<(f64, f64, f64), String> {
 
 /// The cell of a command: loaded, or new for the marker-cube tracker; `--source` and `--calib` applied.
 fn open_cell(args: &CellArgs) -> Result<Cell, String> {
-    let mut cell = if args.cell.exists() { Cell::load(&args.cell).map_err(|e| e.to_string())? } else { Cell::new(tools::PROVIDER_ID) };
+    let mut cell = Cell::load_or_new(&args.cell, tools::PROVIDER_ID).map_err(|e| e.to_string())?;
     if let Some(s) = &args.source {
         cell.set_tracker_option("source", s);
     }
@@ -119,13 +119,9 @@ fn open_cell(args: &CellArgs) -> Result<Cell, String> {
     Ok(cell)
 }
 
-fn cell_dir(cell: &Path) -> PathBuf {
-    cell.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_owned()
-}
-
-/// `path` as the cell stores it: relative to the cell's folder when inside it.
+/// `path` (absolute) as the cell stores it: relative to the cell's folder when inside it.
 fn relative_to_cell(cell: &Path, path: &Path) -> String {
-    let dir = std::path::absolute(cell_dir(cell)).unwrap_or_else(|_| cell_dir(cell));
+    let dir = std::path::absolute(folder_of(cell)).unwrap_or_else(|_| folder_of(cell).to_owned());
     path.strip_prefix(&dir).map(|p| p.display().to_string()).unwrap_or_else(|_| path.display().to_string())
 }
 
@@ -140,14 +136,14 @@ fn folders(args: &CellArgs) -> Option<(&Path, &Path)> {
 
 /// Stores `options` in the cell, saves it, and renders the report.
 fn finish<R: serde::Serialize + std::fmt::Display>(args: &CellArgs, mut cell: Cell, outcome: tools::Outcome<R>) -> Result<String, String> {
-    for (k, v) in &outcome.options {
-        let abs = std::path::absolute(v).unwrap_or_else(|_| PathBuf::from(v));
-        let value = if Path::new(v).is_relative() { v.clone() } else { relative_to_cell(&args.cell, &abs) };
-        cell.set_tracker_option(k, &value);
+    // The files are written at absolute paths (`default_out`): stored relative to the cell where they lie in its folder.
+    let stored: Vec<(String, String)> = outcome.options.iter().map(|(k, v)| (k.clone(), relative_to_cell(&args.cell, Path::new(v)))).collect();
+    for (k, v) in &stored {
+        cell.set_tracker_option(k, v);
     }
     cell.save(&args.cell).map_err(|e| e.to_string())?;
     if args.json {
-        let v = serde_json::json!({ "report": outcome.report, "wrote": outcome.wrote, "cell": args.cell, "options": outcome.options });
+        let v = serde_json::json!({ "report": outcome.report, "wrote": outcome.wrote, "cell": args.cell, "options": stored });
         return serde_json::to_string(&v).map_err(|e| e.to_string());
     }
     Ok(format!("{}wrote {}; updated {}", outcome.report, outcome.wrote.display(), args.cell.display()))
@@ -156,13 +152,13 @@ fn finish<R: serde::Serialize + std::fmt::Display>(args: &CellArgs, mut cell: Ce
 /// The file a command writes, absolute (so that the option stored in the cell
 /// does not depend on the working directory).
 fn default_out(args: &CellArgs, given: &Option<PathBuf>, name: &str) -> PathBuf {
-    let out = given.clone().unwrap_or_else(|| cell_dir(&args.cell).join(name));
+    let out = given.clone().unwrap_or_else(|| folder_of(&args.cell).join(name));
     std::path::absolute(&out).unwrap_or(out)
 }
 
 /// `rpar calibrate --cell`: the cell's tracker option `calib` set to `yaml`.
 pub fn store_calibration(cell_file: &Path, yaml: &Path) -> Result<(), String> {
-    let mut cell = if cell_file.exists() { Cell::load(cell_file).map_err(|e| e.to_string())? } else { Cell::new(tools::PROVIDER_ID) };
+    let mut cell = Cell::load_or_new(cell_file, tools::PROVIDER_ID).map_err(|e| e.to_string())?;
     let abs = std::path::absolute(yaml).map_err(|e| format!("{}: {e}", yaml.display()))?;
     cell.set_tracker_option("calib", &relative_to_cell(cell_file, &abs));
     cell.save(cell_file).map_err(|e| e.to_string())
@@ -216,7 +212,7 @@ pub fn calibrate_tip(args: &CalibrateTipArgs, registry: &Registry) -> Result<Str
 pub fn record(args: &RecordArgs, registry: &Registry) -> Result<String, String> {
     let cell = open_cell(&args.cell)?;
     let mut config = tracker_config(&args.cell, &cell, registry)?;
-    if let (Some(l), Some(r)) = (&args.cell.left_dir, &args.cell.right_dir) {
+    if let Some((l, r)) = folders(&args.cell) {
         config.options.insert("source".into(), format!("folders:{},{}", l.display(), r.display()));
     }
     let report = tools::record_cmd(&config, args.cell.frames, &args.out).map_err(|e| e.to_string())?;

@@ -177,9 +177,9 @@ pub struct TrackerFeed {
     pub registration: Option<rpar_sdk::Pose>,
     /// The tracker's running or last finished commissioning step (the cell setup panel).
     pub setup: Option<rpar_sdk::setup::SetupProgress>,
-    /// Fresh poses per second the background poller received over the last
-    /// second (`None` when the tracker is polled every frame).
-    pub rate_hz: Option<f64>,
+    /// Fresh poses per second the tracker delivered over the last second
+    /// (counted where it is polled, so independent of the frame rate).
+    pub rate_hz: f64,
 }
 
 /// One poll's results.
@@ -189,12 +189,32 @@ struct Polled {
     view: Option<rpar_sdk::CameraView>,
     registration: Option<rpar_sdk::Pose>,
     setup: Option<rpar_sdk::setup::SetupProgress>,
-    rate_hz: Option<f64>,
+    rate_hz: f64,
 }
 
-fn poll_once(tracker: &mut dyn rpar_sdk::Tracker, now: f64) -> Polled {
+/// The times (s) of the fresh poses of the last second: the tracker's rate.
+#[derive(Debug, Default)]
+struct RateMeter {
+    fresh: std::collections::VecDeque<f64>,
+}
+
+impl RateMeter {
+    /// Counts a poll at `now` (s) and returns fresh poses per second.
+    fn record(&mut self, fresh: bool, now: f64) -> f64 {
+        if fresh {
+            self.fresh.push_back(now);
+        }
+        while self.fresh.front().is_some_and(|t| now - t > 1.0) {
+            self.fresh.pop_front();
+        }
+        self.fresh.len() as f64
+    }
+}
+
+fn poll_once(tracker: &mut dyn rpar_sdk::Tracker, now: f64, meter: &mut RateMeter) -> Polled {
     let pose = tracker.poll(now);
-    Polled { pose, status: tracker.status(), view: tracker.camera_view(), registration: tracker.registration(), setup: tracker.setup_progress(), rate_hz: None }
+    let rate_hz = meter.record(matches!(&pose, Ok(Some(p)) if !p.stale), now);
+    Polled { pose, status: tracker.status(), view: tracker.camera_view(), registration: tracker.registration(), setup: tracker.setup_progress(), rate_hz }
 }
 
 /// The background poller: the newest result waits in `latest` until the
@@ -225,14 +245,13 @@ fn start_worker(providers: &Providers, hz: u32) -> Option<TrackerWorker> {
     let period = std::time::Duration::from_secs_f64(1.0 / f64::from(hz.max(1)));
     let started = std::time::Instant::now();
     let spawned = std::thread::Builder::new().name("rpar-tracker".into()).spawn(move || {
-        // Fresh poses of the last second (the tracker's rate, independent of the frame rate).
-        let mut fresh = std::collections::VecDeque::new();
+        let mut meter = RateMeter::default();
         while !halt.load(std::sync::atomic::Ordering::Relaxed) {
             let t0 = std::time::Instant::now();
             let polled = {
                 let mut t = tracker.lock().unwrap_or_else(|e| e.into_inner());
                 // A panicking tracker stops polling; the editor keeps running.
-                match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| poll_once(&mut **t, started.elapsed().as_secs_f64()))) {
+                match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| poll_once(&mut **t, started.elapsed().as_secs_f64(), &mut meter))) {
                     Ok(p) => p,
                     Err(_) => Polled {
                         pose: Ok(None),
@@ -240,18 +259,10 @@ fn start_worker(providers: &Providers, hz: u32) -> Option<TrackerWorker> {
                         view: None,
                         registration: None,
                         setup: None,
-                        rate_hz: None,
+                        rate_hz: 0.0,
                     },
                 }
             };
-            let mut polled = polled;
-            if matches!(&polled.pose, Ok(Some(p)) if !p.stale) {
-                fresh.push_back(std::time::Instant::now());
-            }
-            while fresh.front().is_some_and(|t| t.elapsed().as_secs_f64() > 1.0) {
-                fresh.pop_front();
-            }
-            polled.rate_hz = Some(fresh.len() as f64);
             let failed = matches!(polled.status, TrackerStatus::Failed(_));
             *slot.lock().unwrap_or_else(|e| e.into_inner()) = Some(polled);
             if failed {
@@ -282,6 +293,7 @@ fn poll_tracker(
     mut feed: ResMut<TrackerFeed>,
     mut started: Local<bool>,
     mut gate: Local<crate::spike_gate::SpikeGate>,
+    mut meter: Local<RateMeter>,
 ) {
     let Some(tracker) = &providers.tracker else {
         return;
@@ -289,7 +301,7 @@ fn poll_tracker(
     let polled = match polling.as_deref().copied().unwrap_or_default() {
         TrackerPolling::EveryFrame => {
             let mut t = tracker.lock().unwrap_or_else(|e| e.into_inner());
-            Some(poll_once(&mut **t, time.elapsed_secs_f64()))
+            Some(poll_once(&mut **t, time.elapsed_secs_f64(), &mut meter))
         }
         TrackerPolling::Background { hz } => {
             if !*started {
@@ -478,6 +490,18 @@ mod tests {
     use std::sync::Arc;
 
     use super::*;
+
+    #[test]
+    fn the_rate_counts_fresh_poses_of_the_last_second() {
+        let mut meter = RateMeter::default();
+        let mut hz = 0.0;
+        for k in 0..90 {
+            hz = meter.record(true, f64::from(k) / 30.0);
+            meter.record(false, (f64::from(k) + 0.5) / 30.0); // a poll without a fresh pose counts nothing
+        }
+        assert!((hz - 31.0).abs() <= 1.0, "{hz}");
+        assert_eq!(meter.record(false, 90.0 / 30.0 + 5.0), 0.0);
+    }
     use crate::providers::ProvidersPlugin;
     use nalgebra::{Isometry3, Point3};
     use rpar_sdk::mode::{PathRequest, StepInfo};

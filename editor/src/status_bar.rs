@@ -5,8 +5,6 @@
 //! above it and left of the docked panels ([`crate::dock`]; `FreeArea`), so
 //! neither ever covers them.
 
-use std::collections::VecDeque;
-
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
 use rpar_sdk::{ProviderKind, TrackerStatus};
@@ -21,7 +19,7 @@ pub struct StatusBarPlugin;
 
 impl Plugin for StatusBarPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<PoseRate>().init_resource::<FreeArea>().add_systems(Update, count_poses).add_systems(EguiPrimaryContextPass, status_bar.before(crate::panels::PanelsSet));
+        app.init_resource::<FreeArea>().add_systems(EguiPrimaryContextPass, status_bar.before(crate::panels::PanelsSet));
     }
 }
 
@@ -32,39 +30,6 @@ const BAR_HEIGHT: f32 = 24.0;
 /// pixels (`None`: the whole window).
 #[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
 pub struct FreeArea(pub Option<(UVec2, UVec2)>);
-
-/// Fresh poses the editor saw over the last second: the tracker's rate when
-/// it is polled every frame (a background poller reports its own rate).
-#[derive(Resource, Debug, Default)]
-pub struct PoseRate {
-    stamps: VecDeque<f64>,
-    last: Option<f64>,
-}
-
-impl PoseRate {
-    /// Records a fresh pose stamped `t` (s); repeated stamps count once.
-    pub fn record(&mut self, t: f64) {
-        if self.last == Some(t) {
-            return;
-        }
-        self.last = Some(t);
-        self.stamps.push_back(t);
-        while self.stamps.front().is_some_and(|s| t - s > 1.0) {
-            self.stamps.pop_front();
-        }
-    }
-
-    /// Poses per second over the last second.
-    pub fn hz(&self, now: f64) -> f64 {
-        self.stamps.iter().filter(|s| now - **s <= 1.0).count() as f64
-    }
-}
-
-fn count_poses(probe: Res<ProbeState>, mut rate: ResMut<PoseRate>) {
-    if let Some(p) = probe.pose.as_ref().filter(|p| !p.stale) {
-        rate.record(p.stamp);
-    }
-}
 
 /// The bar's four fields.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -127,37 +92,36 @@ pub fn status_fields(tracker: Option<&TrackerStatus>, stale: bool, hz: f64, plan
     StatusFields { tracker, plan, providers, session }
 }
 
+/// The plan as the panels show it ([`crate::planning_panels::shown_plan`]),
+/// and whether a job is running.
 fn plan_status(state: &PlanState) -> PlanStatus {
-    match &state.current {
-        None if state.is_running() => PlanStatus::Computing,
-        None => PlanStatus::None,
-        Some(_) if state.is_running() => PlanStatus::Computing,
-        Some((generation, _)) if *generation != state.requested => PlanStatus::Stale,
-        Some((_, Err(why))) => PlanStatus::Current { ms: 0.0, gap: None, failed: Some(why.clone()) },
-        Some((_, Ok(o))) => {
+    use crate::planning_panels::ShownPlan;
+    match crate::planning_panels::shown_plan(state) {
+        ShownPlan::Current(o) => {
             let gap = o.trajectory().filter(|t| t.t_star.is_some()).map(|t| crate::planning_panels::Figures::of(t).gap_text());
             PlanStatus::Current { ms: o.compute_ms, gap, failed: None }
         }
+        ShownPlan::Failed { message, stale: false } => PlanStatus::Current { ms: 0.0, gap: None, failed: Some(message.to_owned()) },
+        _ if state.is_running() => PlanStatus::Computing,
+        ShownPlan::Stale(_) | ShownPlan::Failed { stale: true, .. } => PlanStatus::Stale,
+        ShownPlan::Nothing => PlanStatus::None,
     }
 }
 
 fn status_bar(
     mut contexts: EguiContexts,
     probe: Res<ProbeState>,
-    rate: Res<PoseRate>,
     feed: Res<crate::interaction::TrackerFeed>,
     state: Res<PlanState>,
     providers: Res<Providers>,
     es: Res<EditorSession>,
-    time: Res<Time>,
     mut free: ResMut<FreeArea>,
     dock: Option<ResMut<crate::dock::Dock>>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
-    let now = probe.pose.as_ref().map_or(time.elapsed_secs_f64(), |p| p.stamp.max(rate.last.unwrap_or(0.0)));
     let ids: Vec<String> = ProviderKind::ALL.iter().filter_map(|k| providers.id(*k)).map(|i| i.name().to_owned()).collect();
     let file = es.session.as_ref().and_then(|s| s.path.as_ref()).map(|p| p.display().to_string());
-    let f = status_fields(probe.status.as_ref(), probe.pose.as_ref().is_some_and(|p| p.stale), feed.rate_hz.unwrap_or_else(|| rate.hz(now)), &plan_status(&state), &ids, file.as_deref(), es.dirty);
+    let f = status_fields(probe.status.as_ref(), probe.pose.as_ref().is_some_and(|p| p.stale), feed.rate_hz, &plan_status(&state), &ids, file.as_deref(), es.dirty);
     // A bar across the bottom of the window; the 3-D view gets the rest.
     let mut root = egui::Ui::new(ctx.clone(), "status-root".into(), egui::UiBuilder::new().layer_id(egui::LayerId::background()).max_rect(ctx.viewport_rect()));
     egui::Panel::bottom("status-bar").exact_size(BAR_HEIGHT).resizable(false).show(&mut root, |ui| {
@@ -205,17 +169,5 @@ mod tests {
         assert_eq!(status_fields(None, false, 0.0, &PlanStatus::Computing, &[], None, true).plan, "plan: computing…");
         let failed = PlanStatus::Current { ms: 3.0, gap: None, failed: Some("no path".into()) };
         assert_eq!(status_fields(Some(&TrackerStatus::Failed("camera gone".into())), false, 0.0, &failed, &[], None, false).tracker, "tracker: failed: camera gone");
-    }
-
-    #[test]
-    fn the_pose_rate_counts_fresh_poses_of_the_last_second() {
-        let mut r = PoseRate::default();
-        for k in 0..90 {
-            r.record(f64::from(k) / 30.0);
-            r.record(f64::from(k) / 30.0); // the same pose polled twice counts once
-        }
-        let now = 89.0 / 30.0;
-        assert!((r.hz(now) - 31.0).abs() <= 1.0, "{}", r.hz(now));
-        assert_eq!(r.hz(now + 5.0), 0.0);
     }
 }

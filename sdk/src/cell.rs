@@ -35,6 +35,11 @@ use crate::registry::{ProviderKind, Registry, SelectedProvider};
 /// The option through which a provider resolves relative paths.
 pub const ASSETS_ROOT_OPTION: &str = "assets_root";
 
+/// The folder a cell file's relative paths are relative to (`.` for a bare file name).
+pub fn folder_of(cell_file: &Path) -> &Path {
+    cell_file.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."))
+}
+
 /// A robot cell (see the module docs).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "Cell", deny_unknown_fields)]
@@ -161,6 +166,11 @@ impl Cell {
         Ok(cell)
     }
 
+    /// Reads `path`, or a new cell of `tracker_id` when it does not exist yet.
+    pub fn load_or_new(path: &Path, tracker_id: &str) -> Result<Self, CellError> {
+        if path.exists() { Self::load(path) } else { Ok(Self::new(tracker_id)) }
+    }
+
     /// Reads a cell file.
     pub fn load(path: &Path) -> Result<Self, CellError> {
         let text = std::fs::read_to_string(path).map_err(|source| CellError::Io { path: path.to_owned(), source })?;
@@ -200,8 +210,7 @@ impl Cell {
         }
         let mut sel = self.tracker.clone();
         if info.reads_option(ASSETS_ROOT_OPTION) && sel.config.get(ASSETS_ROOT_OPTION).is_none() {
-            let dir = cell_file.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-            sel.config.options.insert(ASSETS_ROOT_OPTION.to_owned(), dir.display().to_string());
+            sel.config.options.insert(ASSETS_ROOT_OPTION.to_owned(), folder_of(cell_file).display().to_string());
         }
         Ok(sel)
     }

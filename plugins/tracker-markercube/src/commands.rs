@@ -19,7 +19,8 @@ use crate::sources::{ImagePairFolders, write_image};
 use crate::{ConfiguredParts, cli, configured_parts};
 
 /// What a command did: its report, the file written, and the provider
-/// options that now point at it (to store in the cell file).
+/// options that now point at it (to store in the cell file; the value is
+/// the written path as given).
 #[derive(Clone, Debug, Serialize)]
 pub struct Outcome<R> {
     /// The step's report.
@@ -39,21 +40,12 @@ fn open_parts(cfg: &ProviderConfig, folders: Option<(&Path, &Path)>) -> Result<C
     Ok(parts)
 }
 
-/// The option value of a written file: relative to the cell folder (the
-/// configuration's `assets_root`) when it lies inside it.
-fn option_path(cfg: &ProviderConfig, file: &Path) -> String {
-    match cfg.get("assets_root").and_then(|root| file.strip_prefix(root).ok()) {
-        Some(rel) => rel.display().to_string(),
-        None => file.display().to_string(),
-    }
-}
-
 /// `rpar register`: `T_C_B` from the fiducial in the pairs, written to `out` (JSON).
 pub fn register_cmd(cfg: &ProviderConfig, fiducial: &Fiducial, folders: Option<(&Path, &Path)>, max_frames: usize, out: &Path) -> Result<Outcome<RegistrationReport>> {
     let mut parts = open_parts(cfg, folders)?;
     let report = register_source(&parts.rig, fiducial, &parts.cube.dictionary, parts.source.as_mut(), max_frames)?;
     report.registration.save(out)?;
-    Ok(Outcome { report, wrote: out.to_owned(), options: vec![("registration".into(), option_path(cfg, out))] })
+    Ok(Outcome { report, wrote: out.to_owned(), options: vec![("registration".into(), out.display().to_string())] })
 }
 
 /// `rpar calibrate-cube`: the refined cube model written to `out` (JSON).
@@ -61,7 +53,7 @@ pub fn calibrate_cube_cmd(cfg: &ProviderConfig, dominant: i32, min_views: usize,
     let mut parts = open_parts(cfg, folders)?;
     let report = calibrate_cube_source(&parts.rig, &parts.cube, dominant, min_views, parts.source.as_mut(), max_frames)?;
     report.model.save(out)?;
-    Ok(Outcome { report, wrote: out.to_owned(), options: vec![("cube".into(), option_path(cfg, out))] })
+    Ok(Outcome { report, wrote: out.to_owned(), options: vec![("cube".into(), out.display().to_string())] })
 }
 
 /// `rpar calibrate-tip`: the cube model with the pivot-calibrated tip written to `out` (JSON).
@@ -70,7 +62,7 @@ pub fn calibrate_tip_cmd(cfg: &ProviderConfig, folders: Option<(&Path, &Path)>, 
     let report = calibrate_tip_source(&parts.rig, &parts.cube, parts.source.as_mut(), max_frames)?;
     let cube = CubeModel { tip: report.tip_t.into(), ..parts.cube.clone() };
     cube.save(out)?;
-    Ok(Outcome { report, wrote: out.to_owned(), options: vec![("cube".into(), option_path(cfg, out))] })
+    Ok(Outcome { report, wrote: out.to_owned(), options: vec![("cube".into(), out.display().to_string())] })
 }
 
 /// What [`record_cmd`] wrote.

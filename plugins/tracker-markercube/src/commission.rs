@@ -320,8 +320,9 @@ pub fn calibrate_tip(poses: &[Isometry3<f64>], previous_tip: &Vector3<f64>) -> R
     let res = residuals(&first, poses);
     let lim = (3.0 * median(res.clone())).max(0.001);
     let kept: Vec<Isometry3<f64>> = poses.iter().zip(&res).filter(|(_, r)| **r <= lim).map(|(p, _)| *p).collect();
-    let pivot = if kept.len() >= MIN_PIVOT_POSES && kept.len() < poses.len() { pivot_calibration(&kept)? } else { first };
+    // Solve again without the outliers, unless too few would be left.
     let used = if kept.len() >= MIN_PIVOT_POSES { kept } else { poses.to_vec() };
+    let pivot = if used.len() < poses.len() { pivot_calibration(&used)? } else { first };
     let mean = mean_pose(&used).unwrap_or_else(Isometry3::identity);
     let rotation_deg = used.iter().map(|p| rotation_angle(p, &mean)).fold(0.0, f64::max).to_degrees();
     let rms_mm = 1e3 * rms(residuals(&pivot, &used).into_iter());
