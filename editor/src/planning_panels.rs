@@ -102,6 +102,10 @@ pub enum PanelAction {
     Open(PathBuf),
     /// Close the "could not open" window.
     DismissLoadFailure,
+    /// Stop the running plan job after its present unit of work.
+    CancelPlan,
+    /// Plan the present state again (after a cancel).
+    Replan,
 }
 
 /// Actions queued by the panels this frame.
@@ -153,13 +157,51 @@ pub fn shown_plan(state: &PlanState) -> ShownPlan<'_> {
 }
 
 /// The banner above a stale result (§6.2: stale results are never shown as current).
-fn stale_banner(ui: &mut egui::Ui, shown: &ShownPlan<'_>, running: bool) {
+fn stale_banner(ui: &mut egui::Ui, shown: &ShownPlan<'_>, state: &PlanState) {
     if shown.is_stale() {
-        let why = if running { "re-planning…" } else { "waiting for the re-plan" };
+        let why = if state.is_running() {
+            "re-planning…"
+        } else if state.cancelled == Some(state.requested) {
+            "re-plan cancelled"
+        } else {
+            "waiting for the re-plan"
+        };
         ui.colored_label(egui::Color32::from_rgb(230, 180, 60), format!("⏳ {why} — the result below is out of date"));
     }
     if let ShownPlan::Failed { message, .. } = shown {
         ui.colored_label(egui::Color32::LIGHT_RED, format!("plan failed: {message}"));
+    }
+}
+
+/// The running job's progress bar (what it does, how far) and its Cancel
+/// button; after a cancel, what was cut short and a Re-plan button.
+/// `compact`: a narrow bar without text (the status bar says it beside).
+pub(crate) fn job_progress(ui: &mut egui::Ui, state: &PlanState, actions: &mut PanelActions, compact: bool) {
+    if let Some(p) = state.progress() {
+        let text = if state.cancelling() {
+            "cancelling…".to_owned()
+        } else if p.total > 1 {
+            format!("{} {}/{}", p.what, p.done, p.total)
+        } else {
+            p.what.clone()
+        };
+        let bar = egui::ProgressBar::new(p.fraction());
+        ui.add(if compact { bar.desired_width(80.0).desired_height(10.0) } else { bar.desired_width(220.0).text(text) });
+        if ui.add_enabled(!state.cancelling(), egui::Button::new("Cancel")).on_hover_text("stop after the present step; the last good result stays").clicked() {
+            actions.0.push(PanelAction::CancelPlan);
+        }
+        return;
+    }
+    let cut_short = match shown_plan(state) {
+        ShownPlan::Current(o) => o.cancelled.clone(),
+        _ if state.cancelled.is_some_and(|g| g == state.requested) => Some("the re-plan: the result shown is the last one finished".to_owned()),
+        _ => None,
+    };
+    if let Some(what) = cut_short {
+        ui.colored_label(egui::Color32::from_rgb(230, 180, 60), format!("cancelled — {what}"));
+        if ui.button("Re-plan").on_hover_text("compute the whole plan again").clicked() {
+            actions.0.push(PanelAction::Replan);
+        }
     }
 }
 
@@ -182,7 +224,7 @@ pub fn apply_panel_actions(
     mut feedback: ResMut<ModeFeedback>,
     mut playback: ResMut<Playback>,
     mut pending: ResMut<PendingActions>,
-    state: Res<PlanState>,
+    mut state: ResMut<PlanState>,
 ) {
     if actions.0.is_empty() {
         return;
@@ -253,6 +295,12 @@ pub fn apply_panel_actions(
             PanelAction::Save(path) => es.save_request = Some(path),
             PanelAction::Open(path) => es.open_request = Some(path),
             PanelAction::DismissLoadFailure => es.load_failure = None,
+            PanelAction::CancelPlan => state.cancel(),
+            PanelAction::Replan => {
+                if es.session.is_some() {
+                    feedback.path_generation += 1;
+                }
+            }
         }
     }
 }
@@ -270,7 +318,7 @@ pub(crate) mod tests {
         let root = crate::assets::assets_root();
         let registry = crate::builtins::builtin_registry(&root);
         let (_, planner) = rpar_pipeline::session::Session::open(&root.join("tasks").join(task), &registry).expect("task opens");
-        let outcome = crate::session::run_plan_job(&planner.plan_context(), &*planner.mode, false, false).expect("plan job");
+        let outcome = crate::session::run_plan_job(&planner.plan_context(), &*planner.mode, false, false, &rpar_pipeline::Progress::new()).expect("plan job");
         (planner.robot.clone(), outcome)
     }
 

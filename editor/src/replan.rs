@@ -7,13 +7,21 @@
 //! than the newest request is kept as "previous" but never shown as current;
 //! at most one job runs, and requests that arrive meanwhile collapse into
 //! one follow-up job for the newest generation.
+//!
+//! A running job reports its progress ([`Progress`]: the κ_τ ladder's
+//! rungs, the tuning loop's attempts) and can be cancelled
+//! ([`PlanState::cancel`]): it stops after the unit of work running then.
+//! A job cancelled before its trajectory was planned publishes nothing, so
+//! the last good result stays shown; one cancelled later publishes what it
+//! finished ([`PlanOutcome::cancelled`] says what was cut short). A
+//! cancelled generation is not started again until the next edit.
 
 use std::sync::Arc;
 
 use bevy::prelude::*;
 use bevy::tasks::{AsyncComputeTaskPool, Task, futures::check_ready};
 
-use rpar_pipeline::SimReport;
+use rpar_pipeline::{Progress, ProgressState, SimReport};
 use rpar_pipeline::plan::Replan;
 use rpar_sdk::Trajectory;
 
@@ -35,6 +43,8 @@ pub struct PlanOutcome {
     pub compute_ms: f64,
     /// The §4.5.3 loop, run when the simulation at the task's κ halted.
     pub tuning: Option<Arc<rpar_pipeline::TuningReport>>,
+    /// What a cancel cut short (e.g. "κ_τ ladder: 3 of 5 rungs solved").
+    pub cancelled: Option<String>,
 }
 
 impl std::fmt::Debug for PlanOutcome {
@@ -61,8 +71,9 @@ impl PlanOutcome {
 }
 
 /// The work of one re-plan, built on the main thread from a snapshot of the
-/// session (plain data and shared providers) and run on a worker.
-pub type PlanJob = Box<dyn FnOnce() -> Result<PlanOutcome, String> + Send>;
+/// session (plain data and shared providers) and run on a worker, which
+/// reports to and checks the [`Progress`] it is handed.
+pub type PlanJob = Box<dyn FnOnce(&Progress) -> Result<PlanOutcome, String> + Send>;
 
 /// Builds the job for the current session state; `None` when there is
 /// nothing to plan yet. Set by whatever knows how to plan (the pipeline).
@@ -81,13 +92,40 @@ pub struct PlanState {
     pub current: Option<(u64, Result<PlanOutcome, String>)>,
     /// The newest older result, shown greyed out while the current one computes.
     pub previous: Option<(u64, Result<PlanOutcome, String>)>,
-    running: Option<(u64, Task<Result<PlanOutcome, String>>)>,
+    /// The generation whose job was cancelled (not re-started until the
+    /// next edit).
+    pub cancelled: Option<u64>,
+    running: Option<Running>,
+}
+
+struct Running {
+    generation: u64,
+    task: Task<Result<PlanOutcome, String>>,
+    progress: Arc<Progress>,
 }
 
 impl PlanState {
     /// Whether a job is running.
     pub fn is_running(&self) -> bool {
         self.running.is_some()
+    }
+
+    /// What the running job reports, if one runs (and has reported).
+    pub fn progress(&self) -> Option<ProgressState> {
+        self.running.as_ref().map(|r| r.progress.snapshot())
+    }
+
+    /// Whether the running job was asked to stop.
+    pub fn cancelling(&self) -> bool {
+        self.running.as_ref().is_some_and(|r| r.progress.is_cancelled())
+    }
+
+    /// Asks the running job to stop after its present unit of work.
+    pub fn cancel(&mut self) {
+        if let Some(r) = &self.running {
+            r.progress.cancel();
+            self.cancelled = Some(r.generation);
+        }
     }
 }
 
@@ -102,14 +140,19 @@ impl Plugin for ReplanPlugin {
 }
 
 fn collect_finished(mut state: ResMut<PlanState>) {
-    let Some((generation, task)) = &mut state.running else {
+    let Some(running) = &mut state.running else {
         return;
     };
-    let generation = *generation;
-    let Some(result) = check_ready(task) else {
+    let generation = running.generation;
+    let Some(result) = check_ready(&mut running.task) else {
         return;
     };
+    let cancelled = running.progress.is_cancelled();
     state.running = None;
+    if cancelled && result.is_err() {
+        // Nothing finished: the last good result stays shown.
+        return;
+    }
     if generation == state.requested {
         state.current = Some((generation, result));
     } else {
@@ -133,7 +176,7 @@ fn start_job(world: &mut World) {
     }
     let state = world.resource::<PlanState>();
     let up_to_date = state.current.as_ref().is_some_and(|(g, _)| *g == wanted);
-    if busy || up_to_date || wanted == 0 {
+    if busy || up_to_date || wanted == 0 || state.cancelled == Some(wanted) {
         return;
     }
     let Some(builder) = world.get_resource::<PlanJobBuilder>().cloned() else {
@@ -142,12 +185,14 @@ fn start_job(world: &mut World) {
     let Some(job) = (builder.0)(world) else {
         return;
     };
+    let progress = Arc::new(Progress::new());
+    let reported = progress.clone();
     // A provider that panics must not take the editor down with it.
     let task = AsyncComputeTaskPool::get().spawn(async move {
-        std::panic::catch_unwind(std::panic::AssertUnwindSafe(job))
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job(&reported)))
             .unwrap_or_else(|_| Err("the plan job panicked (see the log)".to_owned()))
     });
-    world.resource_mut::<PlanState>().running = Some((wanted, task));
+    world.resource_mut::<PlanState>().running = Some(Running { generation: wanted, task, progress });
 }
 
 #[cfg(test)]
@@ -164,7 +209,7 @@ mod tests {
             .insert_resource(PlanJobBuilder(Arc::new(move |world: &World| {
                 let generation = world.resource::<ModeFeedback>().path_generation;
                 jobs.fetch_add(1, Ordering::SeqCst);
-                Some(Box::new(move || {
+                Some(Box::new(move |_: &Progress| {
                     std::thread::sleep(Duration::from_millis(delay_ms));
                     Ok(PlanOutcome {
                         summary: format!("plan of generation {generation}"),
@@ -229,5 +274,91 @@ mod tests {
         let s = app.world().resource::<PlanState>();
         assert!(s.current.as_ref().is_none_or(|(g, _)| *g == 2));
         assert_eq!(s.previous.as_ref().map(|(g, _)| *g), Some(1));
+    }
+
+    /// A job of `units` steps of `step_ms` each that stops at a cancel
+    /// (after `must_finish` steps, it has a result to publish).
+    fn stepping_app(units: usize, step_ms: u64, must_finish: usize) -> App {
+        let mut app = App::new();
+        app.add_plugins(MinimalPlugins)
+            .init_resource::<ModeFeedback>()
+            .insert_resource(PlanJobBuilder(Arc::new(move |world: &World| {
+                let generation = world.resource::<ModeFeedback>().path_generation;
+                Some(Box::new(move |progress: &Progress| {
+                    progress.stage("rungs", units);
+                    let mut done = 0;
+                    while done < units && !progress.is_cancelled() {
+                        std::thread::sleep(Duration::from_millis(step_ms));
+                        done += 1;
+                        progress.advance();
+                    }
+                    if done < must_finish {
+                        return Err("cancelled before a result".to_owned());
+                    }
+                    let cancelled = (done < units).then(|| format!("{done} of {units}"));
+                    Ok(PlanOutcome { summary: format!("generation {generation}"), duration: Some(done as f64), cancelled, ..PlanOutcome::default() })
+                }) as PlanJob)
+            })))
+            .add_plugins(ReplanPlugin);
+        app
+    }
+
+    fn wait_until(app: &mut App, what: &str, done: impl Fn(&PlanState) -> bool) {
+        for _ in 0..2000 {
+            app.update();
+            if done(app.world().resource::<PlanState>()) {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        panic!("timed out waiting for {what}");
+    }
+
+    #[test]
+    fn a_cancel_publishes_what_finished_and_is_not_restarted() {
+        let mut app = stepping_app(50, 10, 1);
+        bump(&mut app);
+        wait_until(&mut app, "two steps", |s| s.progress().is_some_and(|p| p.done >= 2));
+        let p = app.world().resource::<PlanState>().progress().expect("running");
+        assert_eq!((p.what.as_str(), p.total), ("rungs", 50));
+        app.world_mut().resource_mut::<PlanState>().cancel();
+        assert!(app.world().resource::<PlanState>().cancelling());
+        wait_until(&mut app, "the cancelled job", |s| !s.is_running());
+        let s = app.world().resource::<PlanState>();
+        let (g, r) = s.current.as_ref().expect("what finished is published");
+        let o = r.as_ref().expect("ok");
+        assert_eq!(*g, 1);
+        let done = o.duration.expect("steps") as usize;
+        assert!((2..50).contains(&done), "stopped early, after {done} steps");
+        assert_eq!(o.cancelled.as_deref(), Some(format!("{done} of 50").as_str()));
+        // Not started again by itself…
+        for _ in 0..20 {
+            app.update();
+        }
+        assert!(!app.world().resource::<PlanState>().is_running(), "a cancelled generation is not restarted");
+        // …but the next edit plans again, in full.
+        bump(&mut app);
+        app.update();
+        assert!(app.world().resource::<PlanState>().is_running());
+    }
+
+    #[test]
+    fn a_job_cancelled_before_its_result_leaves_the_last_good_one_shown() {
+        let mut app = stepping_app(3, 1, 3);
+        bump(&mut app);
+        wait_until(&mut app, "the first plan", |s| s.current.is_some() && !s.is_running());
+        let app_state = |app: &mut App| app.world().resource::<PlanState>().current.as_ref().map(|(g, r)| (*g, r.is_ok()));
+        assert_eq!(app_state(&mut app), Some((1, true)));
+        // A slow job now: cancelled at once, it has nothing to publish.
+        let mut slow = stepping_app(40, 10, 40);
+        std::mem::swap(app.world_mut().resource_mut::<PlanJobBuilder>().as_mut(), slow.world_mut().resource_mut::<PlanJobBuilder>().as_mut());
+        bump(&mut app);
+        app.update();
+        app.world_mut().resource_mut::<PlanState>().cancel();
+        wait_until(&mut app, "the cancelled job", |s| !s.is_running());
+        let s = app.world().resource::<PlanState>();
+        assert!(s.current.is_none(), "no result for generation 2");
+        assert_eq!(s.previous.as_ref().map(|(g, r)| (*g, r.is_ok())), Some((1, true)), "generation 1 stays shown (as older)");
+        assert_eq!(s.cancelled, Some(2));
     }
 }

@@ -8,6 +8,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use bevy::prelude::*;
+use rpar_pipeline::Progress;
 use rpar_pipeline::plan::{PlanContext, reason_text};
 use rpar_pipeline::journal::Journal;
 use rpar_pipeline::session::{Session, latest_autosave};
@@ -364,14 +365,22 @@ fn build_plan_job(world: &World) -> Option<PlanJob> {
         return None;
     };
     mode.path_request()?;
-    Some(Box::new(move || run_plan_job(&context, &*mode, ladder, simulate)))
+    Some(Box::new(move |progress: &Progress| run_plan_job(&context, &*mode, ladder, simulate, progress)))
 }
 
 /// Plans `mode`'s path: fit, checks, IK, TOPP (the task's κ, and the κ_τ
-/// ladder when asked), simulation.
-pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: bool, simulate: bool) -> Result<PlanOutcome, String> {
+/// ladder when asked), simulation, and the §4.5.3 loop after a halt;
+/// reports each stage to `progress` and stops early when it is cancelled
+/// (see [`crate::replan`]).
+pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: bool, simulate: bool, progress: &Progress) -> Result<PlanOutcome, String> {
     let t0 = Instant::now();
+    progress.stage("planning: fit, checks, IK, TOPP, simulation", 1);
     let replan = context.replan(mode, simulate).map_err(|e| e.to_string())?;
+    if progress.is_cancelled() {
+        return Err("cancelled before the trajectory was planned".to_owned());
+    }
+    progress.advance();
+    let mut cancelled = None;
     // A halt: what the §4.5.3 loop would do, offered to the user (never applied silently).
     let violates = replan.execution.as_ref().is_some_and(|c| !c.issues.is_empty());
     let needs_tuning = matches!(&replan.plan, Some((_, _, Some(sim))) if (sim.halt.is_some() || violates) && context.task.sim.tuning.enabled);
@@ -381,15 +390,23 @@ pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: b
         .as_ref()
         .filter(|_| ladder || needs_tuning)
         .map(|(jp, _, _)| context.optimizer.prepare(&*context.robot, jp, context.robot.limits()));
-    let rungs = match prepared.as_mut() {
-        Some(Ok(p)) if ladder => KAPPA_TAU_LADDER.iter().zip(context.ladder(&mut **p, &KAPPA_TAU_LADDER)).map(|(&k, r)| (k, r.map_err(|e| e.to_string()))).collect(),
+    let rungs: Vec<_> = match prepared.as_mut() {
+        Some(Ok(p)) if ladder => KAPPA_TAU_LADDER.iter().zip(context.ladder_observed(&mut **p, &KAPPA_TAU_LADDER, Some(progress))).map(|(&k, r)| (k, r.map_err(|e| e.to_string()))).collect(),
         Some(Err(e)) if ladder => KAPPA_TAU_LADDER.iter().map(|&k| (k, Err(e.to_string()))).collect(),
         _ => Vec::new(),
     };
+    if ladder && rungs.len() < KAPPA_TAU_LADDER.len() {
+        cancelled = Some(format!("κ_τ ladder: {} of {} rungs solved", rungs.len(), KAPPA_TAU_LADDER.len()));
+    }
     let tuning = match prepared.as_mut() {
-        Some(Ok(p)) if needs_tuning => context.tune_prepared(&mut **p, mode).ok().map(Arc::new),
+        Some(Ok(p)) if needs_tuning && !progress.is_cancelled() => context.tune_observed(&mut **p, mode, Some(progress)).ok().map(Arc::new),
         _ => None,
     };
+    match &tuning {
+        Some(t) if t.cancelled => cancelled = Some(format!("tuning loop (§4.5.3): stopped after {} attempts", t.attempts.len())),
+        None if needs_tuning && progress.is_cancelled() && cancelled.is_none() => cancelled = Some("tuning loop (§4.5.3): not run".to_owned()),
+        _ => {}
+    }
     drop(prepared);
     let summary = match &replan.plan {
         Some((_, traj, sim)) => {
@@ -413,5 +430,5 @@ pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: b
         },
     };
     let duration = replan.plan.as_ref().map(|(_, t, _)| t.duration);
-    Ok(PlanOutcome { summary, duration, replan: Some(Arc::new(replan)), ladder: rungs, compute_ms: t0.elapsed().as_secs_f64() * 1e3, tuning })
+    Ok(PlanOutcome { summary, duration, replan: Some(Arc::new(replan)), ladder: rungs, compute_ms: t0.elapsed().as_secs_f64() * 1e3, tuning, cancelled })
 }

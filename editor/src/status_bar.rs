@@ -19,7 +19,7 @@ pub struct StatusBarPlugin;
 
 impl Plugin for StatusBarPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<FreeArea>().add_systems(EguiPrimaryContextPass, status_bar.before(crate::panels::PanelsSet));
+        app.init_resource::<FreeArea>().init_resource::<crate::planning_panels::PanelActions>().add_systems(EguiPrimaryContextPass, status_bar.before(crate::panels::PanelsSet));
     }
 }
 
@@ -49,8 +49,11 @@ pub struct StatusFields {
 pub enum PlanStatus {
     /// Nothing requested yet.
     None,
-    /// A job runs; the shown result (if any) is older than the request.
-    Computing,
+    /// A job runs (what it reported); the shown result (if any) is older
+    /// than the request.
+    Computing(Option<rpar_pipeline::ProgressState>),
+    /// The newest request's job was cancelled; the shown result is older.
+    Cancelled,
     /// The shown result belongs to the newest request.
     Current {
         /// Wall time of the job (ms).
@@ -77,7 +80,10 @@ pub fn status_fields(tracker: Option<&TrackerStatus>, stale: bool, hz: f64, plan
     };
     let plan = match plan {
         PlanStatus::None => "plan: none yet".to_owned(),
-        PlanStatus::Computing => "plan: computing…".to_owned(),
+        PlanStatus::Computing(None) => "plan: computing…".to_owned(),
+        PlanStatus::Computing(Some(p)) if p.total > 1 => format!("plan: computing… {} {}/{}", p.what, p.done, p.total),
+        PlanStatus::Computing(Some(p)) => format!("plan: computing… {}", p.what),
+        PlanStatus::Cancelled => "plan: re-plan cancelled (the last result is shown)".to_owned(),
         PlanStatus::Stale => "plan: stale (edit pending)".to_owned(),
         PlanStatus::Current { ms, failed: Some(why), .. } => format!("plan: failed in {ms:.0} ms: {why}"),
         PlanStatus::Current { ms, gap: Some(g), .. } => format!("plan: current, {ms:.0} ms, {g}"),
@@ -102,7 +108,8 @@ fn plan_status(state: &PlanState) -> PlanStatus {
             PlanStatus::Current { ms: o.compute_ms, gap, failed: None }
         }
         ShownPlan::Failed { message, stale: false } => PlanStatus::Current { ms: 0.0, gap: None, failed: Some(message.to_owned()) },
-        _ if state.is_running() => PlanStatus::Computing,
+        _ if state.is_running() => PlanStatus::Computing(state.progress()),
+        _ if state.cancelled == Some(state.requested) => PlanStatus::Cancelled,
         ShownPlan::Stale(_) | ShownPlan::Failed { stale: true, .. } => PlanStatus::Stale,
         ShownPlan::Nothing => PlanStatus::None,
     }
@@ -113,6 +120,7 @@ fn status_bar(
     probe: Res<ProbeState>,
     feed: Res<crate::interaction::TrackerFeed>,
     state: Res<PlanState>,
+    mut actions: ResMut<crate::planning_panels::PanelActions>,
     providers: Res<Providers>,
     es: Res<EditorSession>,
     mut free: ResMut<FreeArea>,
@@ -129,6 +137,9 @@ fn status_bar(
             ui.label(&f.tracker);
             ui.separator();
             ui.label(&f.plan);
+            if state.is_running() {
+                crate::planning_panels::job_progress(ui, &state, &mut actions, true);
+            }
             ui.separator();
             ui.label(&f.session);
             ui.separator();
@@ -165,8 +176,11 @@ mod tests {
         assert_eq!(f.session, "demo.ron — unsaved changes");
         let f = status_fields(Some(&TrackerStatus::Lost { since_s: 1.25 }), true, 0.0, &PlanStatus::Stale, &[], None, false);
         assert_eq!((f.tracker.as_str(), f.plan.as_str(), f.providers.as_str(), f.session.as_str()), ("tracker: lost for 1.2 s", "plan: stale (edit pending)", "providers: none", "no session file"));
-        assert_eq!(status_fields(Some(&TrackerStatus::Tracking), true, 3.0, &PlanStatus::Computing, &[], None, true).tracker, "tracker: stale (3 Hz)");
-        assert_eq!(status_fields(None, false, 0.0, &PlanStatus::Computing, &[], None, true).plan, "plan: computing…");
+        assert_eq!(status_fields(Some(&TrackerStatus::Tracking), true, 3.0, &PlanStatus::Computing(None), &[], None, true).tracker, "tracker: stale (3 Hz)");
+        assert_eq!(status_fields(None, false, 0.0, &PlanStatus::Computing(None), &[], None, true).plan, "plan: computing…");
+        let ladder = rpar_pipeline::ProgressState { what: "κ_τ ladder".into(), done: 3, total: 5 };
+        assert_eq!(status_fields(None, false, 0.0, &PlanStatus::Computing(Some(ladder)), &[], None, true).plan, "plan: computing… κ_τ ladder 3/5");
+        assert_eq!(status_fields(None, false, 0.0, &PlanStatus::Cancelled, &[], None, true).plan, "plan: re-plan cancelled (the last result is shown)");
         let failed = PlanStatus::Current { ms: 3.0, gap: None, failed: Some("no path".into()) };
         assert_eq!(status_fields(Some(&TrackerStatus::Failed("camera gone".into())), false, 0.0, &failed, &[], None, false).tracker, "tracker: failed: camera gone");
     }

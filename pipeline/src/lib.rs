@@ -25,6 +25,7 @@ pub mod error;
 pub mod export;
 pub mod journal;
 pub mod plan;
+pub mod progress;
 pub mod resample;
 pub mod robot_report;
 pub mod topp;
@@ -34,6 +35,7 @@ pub mod tuning;
 
 pub use command::{ExportMeta, ExportSummary, export_file, export_samples, load_trajectory};
 pub use error::{ExportCommandError, ResampleError, SimError, TuningError};
+pub use progress::{Progress, ProgressState};
 pub use resample::{TimeSampled, resample};
 pub use simulate::{ControlLaw, Gains, Integrator, SimConfig, SimReport, simulate, simulate_trajectory};
 pub use tuning::{Attempt, Outcome, TuningConfig, TuningReport, tune, tune_prepared};

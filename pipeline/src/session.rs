@@ -65,6 +65,13 @@ impl Session {
         Ok((Self { task: planner.file.clone(), path: None }, planner))
     }
 
+    /// A new, never saved session of `task` (e.g. [`TaskFile::blank`], or a
+    /// template's task without its events), opened as its file would be.
+    pub fn new_task(task: &TaskFile, registry: &Registry) -> Result<(Self, Planner), SessionError> {
+        let text = Self { task: task.clone(), path: None }.to_ron()?;
+        Self::from_str(&text, &format!("the new task {:?}", task.name), registry)
+    }
+
     /// Appends an event the mode accepted.
     pub fn record(&mut self, event: &ProbeEvent) {
         self.task.events.push(ScriptedEvent::from_event(event));

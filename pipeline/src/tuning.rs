@@ -31,6 +31,7 @@ use rpar_sdk::{JointPath, Limits, Optimizer, OptimizerContext, OptimizerParams, 
 use rpar_sdk::error::Constraint;
 
 use crate::error::TuningError;
+use crate::progress::Progress;
 use crate::simulate::{Gains, Halt, SimConfig, SimReport, simulate_trajectory};
 
 /// Settings of the tuning loop.
@@ -143,6 +144,9 @@ pub struct TuningReport {
     pub tuned: Option<Tuned>,
     /// The check of the last run that completed but violated a check.
     pub last_violation: Option<MotionCheck>,
+    /// The host cancelled the loop before it ended: `attempts` are the
+    /// runs made until then.
+    pub cancelled: bool,
 }
 
 /// Adjusts the gains after a halt (see the module doc).
@@ -185,29 +189,43 @@ pub fn tune(
     execution: Option<ExecutionCheck<'_>>,
 ) -> Result<TuningReport, TuningError> {
     let mut context = optimizer.prepare(robot, path, limits)?;
-    tune_prepared(robot, &mut *context, limits, config, execution)
+    tune_prepared(robot, &mut *context, limits, config, execution, None)
 }
 
 /// [`tune`] on a path already prepared by the optimiser (`limits` must be
 /// the ones it was prepared with), so a host can share one context between
-/// the loop and a κ ladder.
+/// the loop and a κ ladder. With `progress`, each attempt is counted
+/// (out of κ's × tries) and a cancel ends the loop after the attempt
+/// running then (`cancelled` in the report).
 pub fn tune_prepared(
     robot: &dyn RobotModel,
     context: &mut dyn OptimizerContext,
     limits: &Limits,
     config: &TuningConfig,
     execution: Option<ExecutionCheck<'_>>,
+    progress: Option<&Progress>,
 ) -> Result<TuningReport, TuningError> {
     if config.kappa_ladder.is_empty() || config.tries_per_kappa == 0 {
         return Err(TuningError::InvalidConfig("need at least one κ and one try per κ".into()));
     }
+    if let Some(p) = progress {
+        p.stage("tuning loop (§4.5.3)", config.kappa_ladder.len() * config.tries_per_kappa);
+    }
+    let cancelled = || progress.is_some_and(Progress::is_cancelled);
     let mut attempts = Vec::new();
     let mut last_violation = None;
     for &kappa_tau in &config.kappa_ladder {
+        if cancelled() {
+            return Ok(TuningReport { attempts, tuned: None, last_violation, cancelled: true });
+        }
         let params = OptimizerParams { kappa_tau, ..config.params };
         let plan = match context.solve(&params) {
             Ok(t) => t,
             Err(e @ (PlanError::Infeasible { .. } | PlanError::NotConverged { .. })) => {
+                if let Some(p) = progress {
+                    // The κ's tries are skipped with it.
+                    (0..config.tries_per_kappa).for_each(|_| p.advance());
+                }
                 attempts.push(Attempt {
                     kappa_tau,
                     kappa_v: params.kappa_v,
@@ -224,6 +242,12 @@ pub fn tune_prepared(
         // The loop decides on the halt: m_u > 1 always stops a run here.
         sim.halt_on_violation = true;
         for try_index in 1..=config.tries_per_kappa {
+            if cancelled() {
+                return Ok(TuningReport { attempts, tuned: None, last_violation, cancelled: true });
+            }
+            if let Some(p) = progress {
+                p.advance();
+            }
             let report = simulate_trajectory(robot, &plan, limits, &sim)
                 .map_err(|source| TuningError::Sim { kappa_tau, attempt: try_index, source })?;
             let mut attempt = Attempt {
@@ -251,7 +275,7 @@ pub fn tune_prepared(
                     }
                     attempts.push(attempt);
                     let tuned = Tuned { kappa_tau, gains: sim.gains.clone(), trajectory: plan, report, execution: checked };
-                    return Ok(TuningReport { attempts, tuned: Some(tuned), last_violation });
+                    return Ok(TuningReport { attempts, tuned: Some(tuned), last_violation, cancelled: false });
                 }
                 Some(halt) => {
                     sim.gains = adjust_gains(&sim.gains, halt, config);
@@ -261,5 +285,5 @@ pub fn tune_prepared(
             }
         }
     }
-    Ok(TuningReport { attempts, tuned: None, last_violation })
+    Ok(TuningReport { attempts, tuned: None, last_violation, cancelled: false })
 }

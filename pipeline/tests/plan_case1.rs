@@ -116,3 +116,43 @@ fn three_points_leave_the_cfv_and_the_scripted_insertion_fixes_it() {
     let d = ((p[0] - 0.2184).powi(2) + (p[1] + 0.1587).powi(2) + (p[2] - 0.418).powi(2)).sqrt();
     assert!(d < 1e-9, "points {:?}", report.points);
 }
+
+/// The κ_τ ladder cancelled mid-way returns the rungs it solved, equal to
+/// the uncancelled ladder's first rungs; progress names the work and counts.
+#[test]
+fn a_cancelled_ladder_keeps_the_rungs_solved_so_far() {
+    use rpar_sdk::optimizer::KAPPA_TAU_LADDER;
+    let registry = rpar_builtins::builtin_registry(&repo_assets_root());
+    let planner = rpar_pipeline::plan::Planner::from_task(&task("case1-pick-and-place.ron"), &registry).expect("planner");
+    let replan = planner.replan().expect("replan");
+    let (jp, _, _) = replan.plan.as_ref().expect("case I plans");
+    let context = planner.plan_context();
+    let mut prepared = context.optimizer.prepare(&*context.robot, jp, context.robot.limits()).expect("prepare");
+    let full = context.ladder(&mut *prepared, &KAPPA_TAU_LADDER);
+    assert_eq!(full.len(), KAPPA_TAU_LADDER.len());
+
+    struct CancelAfter<'a> {
+        inner: &'a mut dyn rpar_sdk::OptimizerContext,
+        progress: &'a rpar_pipeline::Progress,
+        solves: usize,
+    }
+    impl rpar_sdk::OptimizerContext for CancelAfter<'_> {
+        fn solve(&mut self, params: &rpar_sdk::OptimizerParams) -> Result<rpar_sdk::Trajectory, rpar_sdk::PlanError> {
+            self.solves += 1;
+            if self.solves == 3 {
+                self.progress.cancel();
+            }
+            self.inner.solve(params)
+        }
+    }
+    let progress = rpar_pipeline::Progress::new();
+    let mut cancelling = CancelAfter { inner: &mut *prepared, progress: &progress, solves: 0 };
+    let partial = context.ladder_observed(&mut cancelling, &KAPPA_TAU_LADDER, Some(&progress));
+    assert_eq!(partial.len(), 3, "the rung running at the cancel finishes, no other starts");
+    for (k, (a, b)) in KAPPA_TAU_LADDER.iter().zip(partial.iter().zip(&full)) {
+        let (a, b) = (a.as_ref().expect("solved"), b.as_ref().expect("solved"));
+        assert!((a.duration - b.duration).abs() <= 1e-9 * b.duration, "κ_τ {k}: {} vs {}", a.duration, b.duration);
+    }
+    let s = progress.snapshot();
+    assert_eq!((s.what.as_str(), s.done, s.total), ("κ_τ ladder", 3, KAPPA_TAU_LADDER.len()));
+}

@@ -127,3 +127,71 @@ fn a_corrupted_session_is_a_located_error_and_the_autosave_is_found() {
     let e = Session::open(&missing, &registry).err().expect("error");
     assert!(e.to_string().contains("nope.ron"), "{e}");
 }
+
+/// Case study I from a blank page: a task with no mode section, start and
+/// goal placed, the free space demonstrated stroke by stroke (the strokes
+/// of case I's sweep, sampled every 5 mm as a tracker would), case I's six
+/// control points placed — planned like the shipped task, saved, and
+/// `rpar plan` runs the saved file.
+#[test]
+fn a_blank_task_built_from_events_plans_and_its_file_runs() {
+    use rpar_mode_pick_place::section::{CfvSpec, PickPlaceSection};
+    use rpar_pipeline::plan::task::{ScriptedEvent, TaskFile};
+    use rpar_sdk::mode::ParamValue;
+
+    let registry = builtin_registry(&repo_assets_root());
+    let case1: TaskFile = ron::from_str(&std::fs::read_to_string(repo_assets_root().join("tasks/case1-pick-and-place.ron")).unwrap()).unwrap();
+    let section: PickPlaceSection = ron::from_str(case1.mode_section.get_ron()).unwrap();
+    let CfvSpec::Sweep { radius_mm, strokes_mm, .. } = &section.cfv else { panic!("case I sweeps its CFV") };
+
+    let mut task = TaskFile::blank("from scratch", "robot/scorbot-er7", "mode/pick-and-place");
+    assert!(!task.has_section());
+    let mut t = 0.0;
+    let mut push = |task: &mut TaskFile, tip: Option<(f64, f64, f64)>, action: Option<ProbeAction>| {
+        t += 0.05;
+        task.events.push(ScriptedEvent { time_s: t, tip_mm: tip, action, quat_wxyz: None, set_parameter: None });
+    };
+    task.events.push(ScriptedEvent::parameter(0.0, "cfv_radius", ParamValue::Float(*radius_mm)));
+    task.events.push(ScriptedEvent::parameter(0.0, "cylinder_radius", ParamValue::Float(30.0)));
+    push(&mut task, Some(section.start_mm), Some(ProbeAction::Primary));
+    push(&mut task, Some(section.goal_mm), Some(ProbeAction::Primary));
+    push(&mut task, None, Some(ProbeAction::NextStep));
+    for stroke in strokes_mm {
+        push(&mut task, Some(stroke[0]), Some(ProbeAction::Primary));
+        for w in stroke.windows(2) {
+            let (a, b) = (Point3::new(w[0].0, w[0].1, w[0].2), Point3::new(w[1].0, w[1].1, w[1].2));
+            let n = ((b - a).norm() / 5.0).ceil().max(1.0) as usize;
+            for k in 1..=n {
+                let p = a + (b - a) * (k as f64 / n as f64);
+                push(&mut task, Some((p.x, p.y, p.z)), None);
+            }
+        }
+        push(&mut task, None, Some(ProbeAction::Release));
+    }
+    push(&mut task, None, Some(ProbeAction::NextStep));
+    for &c in &section.control_points_mm {
+        push(&mut task, Some(c), Some(ProbeAction::Primary));
+    }
+
+    let (mut session, planner) = Session::new_task(&task, &registry).unwrap();
+    assert!(session.path.is_none(), "a new task was never saved");
+    assert_eq!(planner.mode.current_step(), 2, "creating control points");
+    assert_eq!(request_points(&*planner.mode).len(), 8, "start, six control points, goal");
+    let replan = planner.replan().unwrap();
+    assert!(replan.samples.issues.is_empty(), "{:?}", replan.samples.issues.first());
+    let (_, traj, _) = replan.plan.as_ref().expect("planned");
+    // The same path as the shipped task (whose section also names an IK
+    // seed and obstacles, which change neither the IK branch nor the timing here).
+    let shipped = rpar_pipeline::plan::Planner::from_task(&repo_assets_root().join("tasks/case1-pick-and-place.ron"), &registry).unwrap().replan().unwrap();
+    let shipped_t = shipped.plan.as_ref().unwrap().1.duration;
+    assert!((traj.duration - shipped_t).abs() <= 1e-6 * shipped_t, "from scratch T = {} s, shipped {shipped_t} s", traj.duration);
+
+    let dir = tmp("blank");
+    let file = dir.join("from-scratch.ron");
+    session.save(&file).unwrap();
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert!(text.contains("mode_section: ()"), "a blank task says so");
+    let report = rpar_pipeline::plan::run_plan(&file, &dir.join("out"), &registry).unwrap();
+    assert!(report.checks.passed);
+    assert!((report.duration_s.unwrap() - traj.duration).abs() < 1e-9, "rpar plan gives the editor's figure");
+}

@@ -123,3 +123,53 @@ fn an_execution_violation_stiffens_the_lagging_joint_and_counts_as_a_failed_try(
     assert!(report.attempts.iter().any(|a| matches!(a.outcome, Outcome::Collides { .. })));
     assert!(report.last_violation.is_some());
 }
+
+/// An optimiser context that cancels `progress` once it has solved `after`
+/// times: a user pressing Cancel while the work runs.
+struct CancelAfter<'a> {
+    inner: Box<dyn rpar_sdk::OptimizerContext + 'a>,
+    progress: &'a rpar_pipeline::Progress,
+    after: usize,
+    solves: usize,
+}
+
+impl rpar_sdk::OptimizerContext for CancelAfter<'_> {
+    fn solve(&mut self, params: &OptimizerParams) -> Result<rpar_sdk::Trajectory, rpar_sdk::PlanError> {
+        self.solves += 1;
+        if self.solves == self.after {
+            self.progress.cancel();
+        }
+        self.inner.solve(params)
+    }
+}
+
+#[test]
+fn a_cancelled_loop_stops_after_the_running_attempt_and_keeps_its_attempts() {
+    let robot = scorbot();
+    let path = torque_bound_path(100);
+    let limits = limits_with_velocity(&robot, 5.0);
+    let config = TuningConfig { sim: sim(), ..TuningConfig::default() };
+    let full = tune(&robot, &LogBarrierOptimizer, &path, &limits, &config, None).unwrap();
+    assert!(!full.cancelled && full.tuned.is_some());
+    let solved_kappas = full.attempts.iter().map(|a| a.kappa_tau.to_bits()).collect::<std::collections::BTreeSet<_>>().len();
+    assert!(solved_kappas >= 2, "the uncancelled loop needs more than one κ ({solved_kappas})");
+
+    let progress = rpar_pipeline::Progress::new();
+    let mut context = CancelAfter { inner: LogBarrierOptimizer.prepare(&robot, &path, &limits).unwrap(), progress: &progress, after: 1, solves: 0 };
+    let report = rpar_pipeline::tune_prepared(&robot, &mut context, &limits, &config, None, Some(&progress)).unwrap();
+    assert!(report.cancelled && report.tuned.is_none());
+    // Cancelled during the first κ's plan: its first simulation is not run,
+    // the attempts so far (none) are kept, no further κ is solved.
+    assert_eq!(context.solves, 1);
+    assert!(report.attempts.is_empty(), "{:?}", report.attempts);
+    let s = progress.snapshot();
+    assert_eq!((s.what.as_str(), s.total), ("tuning loop (§4.5.3)", config.kappa_ladder.len() * config.tries_per_kappa));
+
+    // Uncancelled with progress: the same report as without, and progress
+    // counts every attempt.
+    let progress = rpar_pipeline::Progress::new();
+    let mut prepared = LogBarrierOptimizer.prepare(&robot, &path, &limits).unwrap();
+    let observed = rpar_pipeline::tune_prepared(&robot, &mut *prepared, &limits, &config, None, Some(&progress)).unwrap();
+    assert_eq!(observed, full);
+    assert!(progress.snapshot().done >= full.attempts.len());
+}

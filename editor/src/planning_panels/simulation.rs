@@ -380,7 +380,7 @@ fn simulation_contents(ui: &mut egui::Ui, es: &EditorSession, state: &PlanState,
     }
     ui.separator();
     let shown = shown_plan(state);
-    stale_banner(ui, &shown, state.is_running());
+    stale_banner(ui, &shown, state);
     let Some(outcome) = shown.outcome() else {
         return;
     };

@@ -302,9 +302,10 @@ fn trajectory_contents(ui: &mut egui::Ui, panel: &mut TrajectoryPanel, es: &Edit
             actions.0.push(PanelAction::SetLadder(ladder));
         }
     });
+    ui.horizontal_wrapped(|ui| super::job_progress(ui, state, actions, false));
     ui.separator();
     let shown = shown_plan(state);
-    stale_banner(ui, &shown, state.is_running());
+    stale_banner(ui, &shown, state);
     match shown {
         ShownPlan::Nothing => {
             ui.weak(if state.is_running() { "planning…" } else { "nothing planned yet: complete the mode's workflow" });

@@ -7,6 +7,7 @@ use rpar_sdk::mode::{ModeContext, MotionCheck, SampledPath};
 use rpar_sdk::{GeometricPath, InteractionMode, Interpolator, JointPath, Optimizer, OptimizerContext, OptimizerParams, RobotModel, Trajectory};
 
 use crate::simulate::{SimConfig, SimReport, check_execution, simulate_trajectory};
+use crate::progress::Progress;
 use crate::tuning::{TuningConfig, TuningReport, tune_prepared};
 use super::*;
 
@@ -175,6 +176,12 @@ impl PlanContext {
     /// [`tune`](Self::tune) on a path the optimiser has prepared
     /// ([`Optimizer::prepare`] with the robot's limits).
     pub fn tune_prepared(&self, context: &mut dyn OptimizerContext, mode: &dyn InteractionMode) -> Result<TuningReport, PlanFailure> {
+        self.tune_observed(context, mode, None)
+    }
+
+    /// [`tune_prepared`](Self::tune_prepared), counting its attempts in
+    /// `progress` and ending early when that is cancelled.
+    pub fn tune_observed(&self, context: &mut dyn OptimizerContext, mode: &dyn InteractionMode, progress: Option<&Progress>) -> Result<TuningReport, PlanFailure> {
         let t = &self.task.sim.tuning;
         let mut config = TuningConfig {
             params: OptimizerParams { kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() },
@@ -187,19 +194,34 @@ impl PlanContext {
         }
         let ctx = self.mode_context();
         let check = |traj: &Trajectory, sim: &SimReport| check_execution(mode, &ctx, traj, sim).map_err(|e| e.to_string());
-        tune_prepared(&*self.robot, context, self.robot.limits(), &config, Some(&check)).map_err(|e| stage("tune")(&e))
+        tune_prepared(&*self.robot, context, self.robot.limits(), &config, Some(&check), progress).map_err(|e| stage("tune")(&e))
     }
 
     /// The trajectory of the prepared path at every κ_τ of `kappas` (κ_v of
     /// the task): one path-dynamics evaluation for the whole ladder.
     pub fn ladder(&self, context: &mut dyn OptimizerContext, kappas: &[f64]) -> Vec<Result<Trajectory, PlanFailure>> {
-        kappas
-            .iter()
-            .map(|&kappa_tau| {
-                let params = OptimizerParams { kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
-                context.solve(&params).map_err(|e| stage("optimise")(&format!("κ_τ = {kappa_tau}: {e}")))
-            })
-            .collect()
+        self.ladder_observed(context, kappas, None)
+    }
+
+    /// [`ladder`](Self::ladder), counting its rungs in `progress`; when
+    /// that is cancelled the rungs solved until then are returned (the
+    /// result is then shorter than `kappas`).
+    pub fn ladder_observed(&self, context: &mut dyn OptimizerContext, kappas: &[f64], progress: Option<&Progress>) -> Vec<Result<Trajectory, PlanFailure>> {
+        if let Some(p) = progress {
+            p.stage("κ_τ ladder", kappas.len());
+        }
+        let mut rungs = Vec::with_capacity(kappas.len());
+        for &kappa_tau in kappas {
+            if progress.is_some_and(Progress::is_cancelled) {
+                break;
+            }
+            let params = OptimizerParams { kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
+            rungs.push(context.solve(&params).map_err(|e| stage("optimise")(&format!("κ_τ = {kappa_tau}: {e}"))));
+            if let Some(p) = progress {
+                p.advance();
+            }
+        }
+        rungs
     }
 }
 

@@ -99,15 +99,18 @@ impl Planner {
         let mut mode = registry.create::<ModeKind>(&t.mode, &config(&t.mode_options)).map_err(prov("mode"))?;
         let section = t.mode_section.get_ron();
         let ctx = ModeContext { robot: Some(&*robot), interpolator: Some(&*interpolator) };
-        mode.load_task_section(section, &ctx).map_err(|e| {
-            let (l0, c0) = section_origin(text, section);
-            let (line, column) = match e.position {
-                Some((1, c)) => (l0, c0 + c - 1),
-                Some((l, c)) => (l0 + l - 1, c),
-                None => (l0, c0),
-            };
-            PlanFailure::ModeSection { file: file.to_owned(), line, column, field: e.field, message: e.message }
-        })?;
+        // A blank task: the mode starts at its first step, the events do the rest.
+        if t.has_section() {
+            mode.load_task_section(section, &ctx).map_err(|e| {
+                let (l0, c0) = section_origin(text, section);
+                let (line, column) = match e.position {
+                    Some((1, c)) => (l0, c0 + c - 1),
+                    Some((l, c)) => (l0 + l - 1, c),
+                    None => (l0, c0),
+                };
+                PlanFailure::ModeSection { file: file.to_owned(), line, column, field: e.field, message: e.message }
+            })?;
+        }
         for (index, ev) in t.events.iter().enumerate() {
             if let Some((w, x, y, z)) = ev.quat_wxyz {
                 let norm = (w * w + x * x + y * y + z * z).sqrt();

@@ -169,7 +169,10 @@ pub struct TaskFile {
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub optimizer_options: BTreeMap<String, String>,
     /// The mode's own section, handed verbatim to
-    /// [`InteractionMode::load_task_section`](rpar_sdk::InteractionMode::load_task_section).
+    /// [`InteractionMode::load_task_section`](rpar_sdk::InteractionMode::load_task_section);
+    /// `()` or absent: a blank task (the mode starts at its first step and
+    /// everything comes from the events, e.g. a task begun with "New task").
+    #[serde(default = "blank_section")]
     pub mode_section: Box<RawValue>,
     /// Probe events replayed after loading the section.
     #[serde(default)]
@@ -180,6 +183,38 @@ pub struct TaskFile {
     /// Simulation settings.
     #[serde(default)]
     pub simulation: SimSettings,
+}
+
+fn blank_section() -> Box<RawValue> {
+    RawValue::from_boxed_ron("()".into()).unwrap_or_else(|_| unreachable!("`()` is RON"))
+}
+
+impl TaskFile {
+    /// A blank task for `robot` and `mode` (provider ids): no section, no
+    /// events, the default settings.
+    pub fn blank(name: &str, robot: &str, mode: &str) -> Self {
+        Self {
+            name: name.to_owned(),
+            robot: robot.to_owned(),
+            robot_options: BTreeMap::new(),
+            cell: None,
+            mode: mode.to_owned(),
+            mode_options: BTreeMap::new(),
+            interpolator: None,
+            interpolator_options: BTreeMap::new(),
+            optimizer: None,
+            optimizer_options: BTreeMap::new(),
+            mode_section: blank_section(),
+            events: Vec::new(),
+            plan: PlanSettings::default(),
+            simulation: SimSettings::default(),
+        }
+    }
+
+    /// Whether the task has a mode section (see [`mode_section`](Self::mode_section)).
+    pub fn has_section(&self) -> bool {
+        self.mode_section.get_ron().trim() != "()"
+    }
 }
 
 /// 1-based (line, column) of byte `offset` in `text`.
