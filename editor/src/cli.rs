@@ -92,7 +92,8 @@ pub struct EditArgs {
     /// Task or session file to open (default: the pick-and-place demo, assets/tasks/demo-pick-and-place.ron).
     #[arg(value_name = "TASK.ron")]
     pub task: Option<PathBuf>,
-    /// Open no task: the default providers, nothing to plan yet.
+    /// Start from a blank page: a new, untitled task of the selected robot
+    /// and mode (the mode's first step; "Save as task" keeps it).
     #[arg(long, conflicts_with = "task")]
     pub no_task: bool,
     /// Drive the probe with the mouse and keyboard (`tracker/virtual`)

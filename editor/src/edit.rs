@@ -98,6 +98,7 @@ pub fn build_app(registry: Arc<Registry>, selection: Selection, options: EditOpt
         task: options.task.clone(),
         autosave_dir: options.autosave_dir.clone().unwrap_or_else(rpar_pipeline::session::autosave_dir),
         journal: options.journal,
+        blank: true,
     })
     .add_plugins((ViewportPlugin, ArViewPlugin, RobotViewPlugin, OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin, CuesPlugin));
     if options.hide_panels {

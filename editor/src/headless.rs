@@ -90,7 +90,7 @@ pub fn headless_app_with_selection(registry: Arc<Registry>, selection: Selection
         .init_resource::<Assets<StandardMaterial>>()
         .init_resource::<ButtonInput<KeyCode>>()
         .add_plugins(ProvidersPlugin { registry: registry.clone(), selection })
-        .add_plugins(SessionPlugin { registry, task: Some(task.to_owned()), autosave_dir: autosave_dir.to_owned(), journal: true })
+        .add_plugins(SessionPlugin { registry, task: Some(task.to_owned()), autosave_dir: autosave_dir.to_owned(), journal: true, blank: false })
         .add_plugins((OverlayViewPlugin, InteractionPlugin, ReplanPlugin, PlanViewPlugin))
         .init_resource::<RobotConfiguration>()
         .init_resource::<LinkHighlight>();

@@ -23,6 +23,7 @@ impl Plugin for InteractionPlugin {
         app.init_resource::<ProbeState>()
             .init_resource::<ModeFeedback>()
             .init_resource::<PendingActions>()
+            .init_resource::<ManualProbe>()
             .init_resource::<AcceptedEvents>()
             .init_resource::<PendingParameters>()
             .init_resource::<AcceptedParameters>()
@@ -96,8 +97,9 @@ pub trait EditGate: Send + Sync + 'static {
 pub struct EditGateSlot(pub Option<Box<dyn EditGate>>);
 
 /// The editor's key bindings: key (with Ctrl?) → action.
-pub const KEY_BINDINGS: [(KeyCode, bool, ProbeAction, &str); 10] = [
+pub const KEY_BINDINGS: [(KeyCode, bool, ProbeAction, &str); 11] = [
     (KeyCode::Space, false, ProbeAction::Primary, "Space: record / place / select"),
+    (KeyCode::KeyX, false, ProbeAction::Secondary, "X: secondary (e.g. redefine the nearest orientation)"),
     (KeyCode::KeyR, false, ProbeAction::Release, "R: end the current stroke"),
     (KeyCode::Enter, false, ProbeAction::Confirm, "Enter: confirm the step"),
     (KeyCode::Escape, false, ProbeAction::Cancel, "Esc: cancel"),
@@ -115,10 +117,17 @@ pub const PROBE_MOVE_KEYS: [(KeyCode, KeyCode); 3] = [(KeyCode::KeyS, KeyCode::K
 /// Mouse and keys to a user-driven tracker ([`Tracker::manual_input`]):
 /// Shift + left drag moves the probe in the view plane, Shift + right drag
 /// turns it, Shift + wheel moves it in depth, W/S A/D Q/E along x, y, z of B.
+/// Whether the tracker is driven by the user's mouse and keys (a virtual
+/// probe): it took a still input when asked once.
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ManualProbe(pub bool);
+
 #[allow(clippy::too_many_arguments)]
 fn manual_probe_input(
     time: Res<Time>,
     providers: Res<Providers>,
+    mut manual: ResMut<ManualProbe>,
+    mut asked: Local<bool>,
     keys: Option<Res<ButtonInput<KeyCode>>>,
     buttons: Option<Res<ButtonInput<MouseButton>>>,
     motion: Option<Res<bevy::input::mouse::AccumulatedMouseMotion>>,
@@ -127,6 +136,14 @@ fn manual_probe_input(
     let (Some(tracker), Some(keys)) = (&providers.tracker, keys) else {
         return;
     };
+    if !*asked {
+        *asked = true;
+        // A still input (no time, no motion) changes nothing.
+        let used = tracker.lock().unwrap_or_else(|e| e.into_inner()).manual_input(&ManualInput::default());
+        if manual.0 != used {
+            manual.0 = used;
+        }
+    }
     let shift = keys.any_pressed([KeyCode::ShiftLeft, KeyCode::ShiftRight]);
     let ctrl = keys.any_pressed([KeyCode::ControlLeft, KeyCode::ControlRight]);
     let axis = |(neg, pos): (KeyCode, KeyCode)| f64::from(i8::from(keys.pressed(pos)) - i8::from(keys.pressed(neg)));
@@ -411,7 +428,8 @@ fn drive_mode(
     if actions.is_empty() && probe.is_changed() && tip.is_some() {
         actions.push(None); // motion only: lets the mode update its highlight
     }
-    let mut redraw = false;
+    // A mode just installed (a task opened, a new task) shows its own overlay.
+    let mut redraw = providers.is_changed();
     // Parameters first: an action this frame sees the new values.
     for (name, value) in parameters.0.0.drain(..) {
         if let Some(g) = gate.0.as_mut()

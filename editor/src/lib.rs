@@ -44,6 +44,8 @@ pub mod study_panel;
 mod session_tests;
 #[cfg(test)]
 mod study_tests;
+#[cfg(test)]
+mod panel_tests;
 pub mod viewport;
 
 pub use providers::{ProviderRegistry, Providers, ProvidersPlugin};

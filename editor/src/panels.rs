@@ -6,7 +6,9 @@ use bevy_egui::{EguiContexts, EguiPrimaryContextPass, egui};
 use rpar_sdk::{ProviderKind, TrackerStatus};
 use rpar_study::Panel;
 
-use crate::interaction::{KEY_BINDINGS, ModeFeedback, PendingParameters, ProbeState, WorkflowStep};
+use rpar_sdk::ProbeAction;
+
+use crate::interaction::{KEY_BINDINGS, ManualProbe, ModeFeedback, PendingActions, PendingParameters, ProbeState, WorkflowStep};
 
 use crate::providers::{ProviderRegistry, Providers};
 
@@ -50,76 +52,201 @@ fn toggle_help(keys: Res<ButtonInput<KeyCode>>, mut help: ResMut<HelpVisible>) {
     }
 }
 
+/// Every binding, for the F1 window (tested: nothing bound is left out).
+pub fn help_lines() -> Vec<String> {
+    let mut lines: Vec<String> = [
+        "F1: show/hide this help",
+        "Left drag: orbit, right/middle drag: pan, wheel: zoom (3-D view)",
+        "V: AR camera view / orbit view",
+        "T: simulated trace whole / growing with the playback (Fig. 4.10)",
+        "Virtual probe: W/S A/D Q/E move it along x, y, z of B; Shift + left drag moves, Shift + right drag turns, Shift + wheel: depth",
+        "Ctrl+S: save the session",
+    ]
+    .iter()
+    .map(|s| (*s).to_owned())
+    .collect();
+    lines.extend(KEY_BINDINGS.iter().map(|(_, _, _, text)| (*text).to_owned()));
+    lines.push("Panels: drag the column's left edge to resize it, click a section's title to fold it".to_owned());
+    lines
+}
+
 fn help_overlay(mut contexts: EguiContexts, help: Res<HelpVisible>) -> Result {
     if !help.0 {
         return Ok(());
     }
     let ctx = contexts.ctx_mut()?;
     egui::Window::new("Keys").anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0]).show(ctx, |ui| {
-        ui.label("F1: show/hide this help");
-        ui.label("Left drag: orbit, right/middle drag: pan, wheel: zoom");
-        ui.label("V: AR camera view / orbit view");
-        ui.label("T: simulated trace whole / growing with the playback (Fig. 4.10)");
-        ui.label("Virtual probe: W/S A/D Q/E move along x, y, z of B; Shift + left drag moves, Shift + right drag turns, Shift + wheel: depth");
-        ui.label("Ctrl+S: save the session");
-        for (_, _, _, text) in KEY_BINDINGS {
-            ui.label(text);
+        for line in help_lines() {
+            ui.label(line);
         }
     });
     Ok(())
 }
 
+/// The key of `action` as the help names it ("Space", "Ctrl+Z"), if bound.
+pub fn key_of(action: ProbeAction) -> Option<&'static str> {
+    KEY_BINDINGS.iter().find(|b| b.2 == action).and_then(|b| b.3.split(':').next())
+}
+
+/// A mode's step hint with the key of each action it names: "Primary at the
+/// pick point" → "Primary [Space] at the pick point".
+pub fn hint_with_keys(hint: &str) -> String {
+    let mut out = String::with_capacity(hint.len() + 32);
+    let mut word = String::new();
+    let flush = |word: &mut String, out: &mut String| {
+        out.push_str(word);
+        if let Some(key) = action_named(word).and_then(key_of) {
+            out.push_str(&format!(" [{key}]"));
+        }
+        word.clear();
+    };
+    for c in hint.chars() {
+        if c.is_alphanumeric() {
+            word.push(c);
+        } else {
+            flush(&mut word, &mut out);
+            out.push(c);
+        }
+    }
+    flush(&mut word, &mut out);
+    out
+}
+
+fn action_named(word: &str) -> Option<ProbeAction> {
+    use ProbeAction::*;
+    [Primary, Secondary, Release, Confirm, Cancel, Delete, Insert, Undo, Redo, NextStep, PreviousStep].into_iter().find(|a| a.to_string() == word)
+}
+
+/// The buttons of the workflow panel: every probe action, labelled with its key.
+const ACTION_BUTTONS: [(ProbeAction, &str); 8] = [
+    (ProbeAction::Primary, "Primary"),
+    (ProbeAction::Release, "Release"),
+    (ProbeAction::Secondary, "Secondary"),
+    (ProbeAction::Delete, "Delete"),
+    (ProbeAction::Insert, "Insert"),
+    (ProbeAction::Cancel, "Cancel"),
+    (ProbeAction::PreviousStep, "◀ Previous step"),
+    (ProbeAction::NextStep, "Next step ▶"),
+];
+
+/// What the workflow panel shows, gathered from the session's resources.
+#[derive(Debug, Clone, Default)]
+pub struct WorkflowView {
+    /// The mode's steps (title, hint); empty without a mode.
+    pub steps: Vec<rpar_sdk::mode::StepInfo>,
+    /// The current step.
+    pub current: usize,
+    /// The mode's parameters.
+    pub parameters: Vec<rpar_sdk::mode::Parameter>,
+    /// The mode's last refusal.
+    pub last_error: Option<String>,
+    /// The probe line ("probe tip (…) mm", "probe lost …").
+    pub probe: String,
+    /// Extra guidance (e.g. how to drive the virtual probe), if any.
+    pub guidance: Option<String>,
+}
+
+/// The workflow panel's contents: the steps with the current one's hint
+/// (its keys named), a button per probe action, the parameters, the last
+/// refusal and the probe line. Buttons queue actions as their keys do.
+pub fn workflow_contents(ui: &mut egui::Ui, view: &WorkflowView, actions: &mut Vec<ProbeAction>, pending: &mut PendingParameters) {
+    if view.steps.is_empty() {
+        ui.weak("no interaction mode active");
+    }
+    for (i, s) in view.steps.iter().enumerate() {
+        if i == view.current {
+            ui.strong(format!("▶ {}. {}", i + 1, s.title));
+            ui.label(format!("next: {}", hint_with_keys(&s.hint)));
+        } else {
+            ui.label(format!("  {}. {}", i + 1, s.title));
+        }
+    }
+    if !view.steps.is_empty() {
+        ui.horizontal_wrapped(|ui| {
+            for (action, label) in ACTION_BUTTONS {
+                let text = match key_of(action) {
+                    Some(k) => format!("{label} [{k}]"),
+                    None => label.to_owned(),
+                };
+                if ui.button(text).clicked() {
+                    actions.push(action);
+                }
+            }
+        });
+    }
+    if !view.parameters.is_empty() {
+        egui::CollapsingHeader::new("parameters").default_open(false).show(ui, |ui| parameter_editors(ui, &view.parameters, pending));
+    }
+    if let Some(e) = &view.last_error {
+        ui.colored_label(egui::Color32::LIGHT_RED, e);
+    }
+    ui.separator();
+    ui.label(&view.probe);
+    if let Some(g) = &view.guidance {
+        ui.weak(g);
+    }
+    ui.weak("F1: every key");
+}
+
+/// The probe line of the workflow panel.
+pub fn probe_line(probe: &ProbeState) -> String {
+    match (&probe.status, &probe.pose) {
+        (None, _) => "no tracker".to_owned(),
+        (Some(TrackerStatus::Failed(why)), _) => format!("tracker failed: {why}"),
+        (Some(TrackerStatus::Lost { since_s }), _) => format!("probe lost {since_s:.1} s ago"),
+        (Some(_), Some(p)) if p.stale => "probe pose stale".to_owned(),
+        (Some(_), Some(p)) => {
+            let t = p.tip.translation();
+            format!("probe tip ({:.0}, {:.0}, {:.0}) mm, confidence {:.2}", t.x * 1e3, t.y * 1e3, t.z * 1e3, p.confidence)
+        }
+        (Some(_), None) => "waiting for the probe".to_owned(),
+    }
+}
+
+/// How to drive the probe, for the tracker in use: the virtual probe's
+/// keys, or — when the camera tracker fails or loses the probe — the way to
+/// work without a camera.
+pub fn probe_guidance(manual: bool, status: Option<&TrackerStatus>) -> Option<String> {
+    if manual {
+        return Some("virtual probe: W/S A/D Q/E move the tip along x, y, z of B; Shift + drag moves it in the view, Shift + right drag turns it".to_owned());
+    }
+    match status {
+        None | Some(TrackerStatus::Failed(_)) | Some(TrackerStatus::Lost { .. }) => {
+            Some("no camera? `rpar edit --virtual-probe` drives the probe with the mouse and keys".to_owned())
+        }
+        _ => None,
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
 fn workflow_panel(
     mut contexts: EguiContexts,
     mut dock: ResMut<crate::dock::Dock>,
     mut pending: ResMut<PendingParameters>,
+    mut actions: ResMut<PendingActions>,
     providers: Res<Providers>,
     step: Res<State<WorkflowStep>>,
     feedback: Res<ModeFeedback>,
     probe: Res<ProbeState>,
+    manual: Res<ManualProbe>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
-    dock.section(ctx, "Workflow", |ui| {
-            match &providers.mode {
-                Some(mode) => {
-                    let (steps, parameters) = {
-                        let m = mode.lock().unwrap_or_else(|e| e.into_inner());
-                        (m.steps(), m.parameters())
-                    };
-                    for (i, s) in steps.iter().enumerate() {
-                        if i == step.get().0 {
-                            ui.strong(format!("▶ {}", s.title));
-                            ui.weak(&s.hint);
-                        } else {
-                            ui.label(format!("  {}", s.title));
-                        }
-                    }
-                    if !parameters.is_empty() {
-                        egui::CollapsingHeader::new("parameters").default_open(false).show(ui, |ui| parameter_editors(ui, &parameters, &mut pending));
-                    }
-                }
-                None => {
-                    ui.weak("no interaction mode active");
-                }
-            }
-            if let Some(e) = &feedback.last_error {
-                ui.colored_label(egui::Color32::LIGHT_RED, e);
-            }
-            ui.separator();
-            let tracker = match (&probe.status, &probe.pose) {
-                (None, _) => "no tracker".to_owned(),
-                (Some(TrackerStatus::Failed(why)), _) => format!("tracker failed: {why}"),
-                (Some(TrackerStatus::Lost { since_s }), _) => format!("probe lost {since_s:.1} s ago"),
-                (Some(_), Some(p)) if p.stale => "probe pose stale".to_owned(),
-                (Some(_), Some(p)) => {
-                    let t = p.tip.translation();
-                    format!("probe tip ({:.0}, {:.0}, {:.0}) mm, confidence {:.2}", t.x * 1e3, t.y * 1e3, t.z * 1e3, p.confidence)
-                }
-                (Some(_), None) => "waiting for the probe".to_owned(),
-            };
-            ui.label(tracker);
-            ui.weak("F1: keys");
-        });
+    let (steps, parameters) = match &providers.mode {
+        Some(mode) => {
+            let m = mode.lock().unwrap_or_else(|e| e.into_inner());
+            (m.steps(), m.parameters())
+        }
+        None => (Vec::new(), Vec::new()),
+    };
+    let view = WorkflowView {
+        steps,
+        current: step.get().0,
+        parameters,
+        last_error: feedback.last_error.clone(),
+        probe: probe_line(&probe),
+        guidance: probe_guidance(manual.0, probe.status.as_ref()),
+    };
+    dock.section(ctx, "Workflow", |ui| workflow_contents(ui, &view, &mut actions.0, &mut pending));
     Ok(())
 }
 
@@ -186,4 +313,47 @@ fn plugin_panel(
             }
         });
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hints_name_the_key_of_each_action_they_mention() {
+        assert_eq!(hint_with_keys("Primary at the pick point, then at the place point"), "Primary [Space] at the pick point, then at the place point");
+        assert_eq!(
+            hint_with_keys("Delete/Insert at the highlighted point or gap; Primary moves it"),
+            "Delete [Delete]/Insert [Insert] at the highlighted point or gap; Primary [Space] moves it"
+        );
+        assert_eq!(hint_with_keys("The path is optimised; NextStep to simulate"), "The path is optimised; NextStep [PageDown] to simulate");
+        assert_eq!(hint_with_keys("Secondary redefines"), "Secondary [X] redefines");
+        assert_eq!(hint_with_keys("Primarily nothing"), "Primarily nothing", "whole words only");
+        assert_eq!(hint_with_keys(""), "");
+    }
+
+    #[test]
+    fn the_help_lists_every_binding_and_every_action_has_a_key_or_a_button() {
+        let lines = help_lines();
+        for (_, _, action, text) in KEY_BINDINGS {
+            assert!(lines.iter().any(|l| l == text), "{action} missing from F1");
+            assert!(key_of(action).is_some());
+        }
+        for needle in ["F1", "V:", "T:", "Ctrl+S", "W/S A/D Q/E", "Shift + left drag"] {
+            assert!(lines.iter().any(|l| l.contains(needle)), "{needle} missing from F1");
+        }
+        // Every probe action reaches the mode from the panel too.
+        for (action, _) in ACTION_BUTTONS {
+            assert!(key_of(action).is_some(), "{action} has a button but no key");
+        }
+    }
+
+    #[test]
+    fn without_a_camera_the_panel_says_how_to_work() {
+        assert!(probe_guidance(true, Some(&TrackerStatus::Tracking)).is_some_and(|g| g.contains("W/S A/D Q/E")));
+        let no_camera = probe_guidance(false, Some(&TrackerStatus::Failed("no device".into()))).expect("a hint");
+        assert!(no_camera.contains("--virtual-probe"));
+        assert!(probe_guidance(false, Some(&TrackerStatus::Lost { since_s: 2.0 })).is_some());
+        assert_eq!(probe_guidance(false, Some(&TrackerStatus::Tracking)), None, "a tracked camera probe needs no hint");
+    }
 }

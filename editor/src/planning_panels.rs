@@ -8,11 +8,11 @@
 //! effects are testable without an egui context). Results for an older
 //! request are shown greyed out and labelled, never as current.
 
-mod export;
-mod robot;
-mod session;
-mod simulation;
-mod trajectory;
+pub(crate) mod export;
+pub(crate) mod robot;
+pub(crate) mod session;
+pub(crate) mod simulation;
+pub(crate) mod trajectory;
 
 use std::path::PathBuf;
 
@@ -102,6 +102,8 @@ pub enum PanelAction {
     Open(PathBuf),
     /// Close the "could not open" window.
     DismissLoadFailure,
+    /// Start a new task in place of the session.
+    NewTask(crate::session::NewTask),
     /// Stop the running plan job after its present unit of work.
     CancelPlan,
     /// Plan the present state again (after a cancel).
@@ -295,6 +297,7 @@ pub fn apply_panel_actions(
             PanelAction::Save(path) => es.save_request = Some(path),
             PanelAction::Open(path) => es.open_request = Some(path),
             PanelAction::DismissLoadFailure => es.load_failure = None,
+            PanelAction::NewTask(spec) => es.new_task_request = Some(spec),
             PanelAction::CancelPlan => state.cancel(),
             PanelAction::Replan => {
                 if es.session.is_some() {
@@ -349,7 +352,7 @@ pub(crate) mod tests {
         let mut app = App::new();
         app.add_plugins(MinimalPlugins)
             .add_plugins(crate::providers::ProvidersPlugin { registry: registry.clone(), selection: rpar_sdk::Selection::default() })
-            .add_plugins(SessionPlugin { registry, task, autosave_dir: dir, journal: false })
+            .add_plugins(SessionPlugin { registry, task, autosave_dir: dir, journal: false, blank: false })
             .init_resource::<ModeFeedback>()
             .init_resource::<PendingActions>()
             .init_resource::<crate::interaction::AcceptedEvents>()

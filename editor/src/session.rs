@@ -11,6 +11,7 @@ use bevy::prelude::*;
 use rpar_pipeline::Progress;
 use rpar_pipeline::plan::{PlanContext, reason_text};
 use rpar_pipeline::journal::Journal;
+use rpar_pipeline::plan::task::TaskFile;
 use rpar_pipeline::session::{Session, latest_autosave};
 use rpar_sdk::optimizer::KAPPA_TAU_LADDER;
 use rpar_sdk::{InteractionMode, ProviderKind, Registry};
@@ -33,6 +34,9 @@ pub struct SessionPlugin {
     /// Keep a crash-safe journal of the session and replay it on open
     /// (off for study trials, which start from their profile's task).
     pub journal: bool,
+    /// Without a task: start a blank one of the active robot and mode (a
+    /// blank page that plans), instead of no session.
+    pub blank: bool,
 }
 
 /// Why the requested file did not open, and the autosave the user may take instead.
@@ -44,6 +48,31 @@ pub struct LoadFailure {
     pub message: String,
     /// The newest autosave of that file, if any.
     pub autosave: Option<PathBuf>,
+}
+
+/// What "New task" starts from: a blank task of `mode` on `robot`
+/// (provider ids), or a template's task without its events.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NewTask {
+    /// Interaction mode id (ignored with a template: the template's).
+    pub mode: String,
+    /// Robot id (ignored with a template: the template's).
+    pub robot: String,
+    /// A task file whose providers, section and settings the new task takes.
+    pub template: Option<PathBuf>,
+}
+
+/// The task of `template` without its events and cell: the same providers,
+/// section (volumes, start, goal, …) and settings, to be edited afresh.
+pub fn template_task(template: &Path) -> Result<TaskFile, String> {
+    let text = std::fs::read_to_string(template).map_err(|e| format!("{}: {e}", template.display()))?;
+    let mut task: TaskFile = ron::from_str(&text).map_err(|e| format!("{}:{}:{}: {}", template.display(), e.span.start.line, e.span.start.col, e.code))?;
+    task.events.clear();
+    // A cell belongs to a site, not to a template.
+    task.cell = None;
+    let stem = template.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    task.name = format!("new task from {stem}");
+    Ok(task)
 }
 
 /// The session being edited.
@@ -71,6 +100,8 @@ pub struct EditorSession {
     pub save_request: Option<Option<PathBuf>>,
     /// A file to open in place of the current session (e.g. the autosave).
     pub open_request: Option<PathBuf>,
+    /// A new task to start in place of the session.
+    pub new_task_request: Option<NewTask>,
     /// A robot to plan the session with instead (provider id, options).
     pub robot_request: Option<(String, std::collections::BTreeMap<String, String>)>,
     /// The write-ahead journal beside the session file (every accepted
@@ -149,6 +180,35 @@ impl EditorSession {
         self.load_failure = None;
     }
 
+    /// Starts a new, never saved session (see [`NewTask`]) in place of the
+    /// present one; on failure nothing changes and the status says why.
+    pub fn new_task(&mut self, spec: &NewTask, providers: &mut Providers) -> bool {
+        let task = match &spec.template {
+            None => TaskFile::blank("untitled", &spec.robot, &spec.mode),
+            Some(path) => match template_task(path) {
+                Ok(t) => t,
+                Err(e) => {
+                    self.status = Some(format!("no new task: {e}"));
+                    return false;
+                }
+            },
+        };
+        match Session::new_task(&task, &self.registry) {
+            Ok((session, planner)) => {
+                self.install(session, planner, providers);
+                self.dirty = false;
+                self.journal = None;
+                self.recovered = None;
+                self.status = Some(format!("new task ({} on {}): Save as task to keep it", task.mode, task.robot));
+                true
+            }
+            Err(e) => {
+                self.status = Some(format!("no new task: {e}"));
+                false
+            }
+        }
+    }
+
     /// Where the journal of the session file `path` lives: beside it, except
     /// for the shipped tasks (read-only, shared by every user), whose
     /// journals go to the autosave folder.
@@ -211,16 +271,28 @@ impl Plugin for SessionPlugin {
             simulate: true,
             save_request: None,
             open_request: None,
+            new_task_request: None,
             robot_request: None,
             journal: None,
             recovered: None,
             journaling: self.journal,
             registry: self.registry.clone(),
         };
-        if let Some(path) = &self.task {
+        {
             let world = app.world_mut();
             let mut providers = world.get_resource_mut::<Providers>().expect("SessionPlugin needs ProvidersPlugin first");
-            session.open(path, &mut providers);
+            match &self.task {
+                Some(path) => {
+                    session.open(path, &mut providers);
+                }
+                None if self.blank => {
+                    let id = |k| providers.id(k).map(|i| i.to_string());
+                    if let (Some(mode), Some(robot)) = (id(ProviderKind::Mode), id(ProviderKind::Robot)) {
+                        session.new_task(&NewTask { mode, robot, template: None }, &mut providers);
+                    }
+                }
+                None => {}
+            }
         }
         app.insert_resource(session)
             .insert_resource(PlanJobBuilder(Arc::new(build_plan_job)))
@@ -324,6 +396,11 @@ fn save_and_open(
     }
     if let Some(path) = es.open_request.take()
         && es.open(&path, &mut providers)
+    {
+        feedback.path_generation += 1;
+    }
+    if let Some(spec) = es.new_task_request.take()
+        && es.new_task(&spec, &mut providers)
     {
         feedback.path_generation += 1;
     }

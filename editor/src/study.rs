@@ -364,7 +364,11 @@ fn filter_requests(
     if es.save_request.is_some() && refused(&mut r, profile, Operation::Save, &mut refusals) {
         es.save_request = None;
     }
-    let requests = [es.robot_request.take().map(|(id, _)| id), es.open_request.take().map(|p| p.display().to_string())];
+    let requests = [
+        es.robot_request.take().map(|(id, _)| id),
+        es.open_request.take().map(|p| p.display().to_string()),
+        es.new_task_request.take().map(|n| format!("a new {} task", n.template.as_ref().map(|t| t.display().to_string()).unwrap_or(n.mode))),
+    ];
     for request in requests.into_iter().flatten() {
         let reason = format!("Providers and the task are fixed by this condition ({}); {request} not opened", profile.name);
         refusals.push(r.refuse(Refusal { operation: Operation::ChangeProvider, reason }));

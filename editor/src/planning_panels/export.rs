@@ -123,8 +123,21 @@ pub fn export_panel(
     study: Option<Res<crate::study::StudyRun>>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
-    dock.section(ctx, "Export", |ui| {
-        let Some(robot) = providers.robot() else {
+    dock.section(ctx, "Export", |ui| export_contents(ui, &mut panel, &es, &state, providers.robot(), study.as_deref()));
+    Ok(())
+}
+
+/// The export panel's contents (drawn by [`export_panel`]; tested alone).
+pub(crate) fn export_contents(
+    ui: &mut egui::Ui,
+    panel: &mut ExportPanel,
+    es: &EditorSession,
+    state: &PlanState,
+    robot: Option<std::sync::Arc<dyn rpar_sdk::RobotModel>>,
+    study: Option<&crate::study::StudyRun>,
+) {
+    {
+        let Some(robot) = robot else {
             ui.weak("no robot model active");
             return;
         };
@@ -163,7 +176,7 @@ pub fn export_panel(
         });
         ui.checkbox(&mut panel.allow_placeholder_calibration, "allow a placeholder controller calibration")
             .on_hover_text("write the program even when the robot's calibration (e.g. the ACL encoder counts) is still the shipped placeholder: such a program must not run on a real robot");
-        let shown = shown_plan(&state);
+        let shown = shown_plan(state);
         let current = match shown {
             ShownPlan::Current(o) if o.trajectory().is_some() => Some(o),
             _ => None,
@@ -197,8 +210,7 @@ pub fn export_panel(
             }
             None => {}
         }
-    });
-    Ok(())
+    }
 }
 
 #[cfg(test)]

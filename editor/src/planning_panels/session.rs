@@ -1,6 +1,7 @@
-//! The session panel: save / save as, undo / redo of the mode's edits, the
-//! status line (saved, opened, autosaved, unsaved changes) and the window
-//! offered when a file did not open (with its newest autosave).
+//! The session panel: save / save as task, undo / redo of the mode's edits,
+//! "New task" (mode, robot, optional template), the status line (saved,
+//! opened, autosaved, unsaved changes) and the window offered when a file
+//! did not open (with its newest autosave).
 
 use std::path::{Path, PathBuf};
 
@@ -8,13 +9,100 @@ use bevy::prelude::*;
 use bevy_egui::{EguiContexts, egui};
 
 use super::{PanelAction, PanelActions};
-use crate::session::{EditorSession, LoadFailure};
+use crate::session::{EditorSession, LoadFailure, NewTask};
 
 /// The panel's own state.
 #[derive(Resource, Debug, Default)]
 pub struct SessionPanel {
     /// The "save as" file name being typed.
     pub save_as: String,
+    /// The "New task" form: mode id (empty: the active one).
+    pub new_mode: String,
+    /// Robot id (empty: the active one).
+    pub new_robot: String,
+    /// Template task file (`None`: blank).
+    pub new_template: Option<PathBuf>,
+}
+
+/// What the "New task" form offers: registered modes and robots (ids), the
+/// shipped task files as templates, and the active mode and robot.
+#[derive(Debug, Clone, Default)]
+pub struct NewTaskChoices {
+    /// Mode ids.
+    pub modes: Vec<String>,
+    /// Robot ids.
+    pub robots: Vec<String>,
+    /// Template files.
+    pub templates: Vec<PathBuf>,
+    /// The active mode id.
+    pub active_mode: Option<String>,
+    /// The active robot id.
+    pub active_robot: Option<String>,
+}
+
+impl NewTaskChoices {
+    /// From the registry, the active providers and the shipped tasks folder.
+    pub fn gather(registry: &rpar_sdk::Registry, providers: &crate::providers::Providers, tasks_dir: &Path) -> Self {
+        use rpar_sdk::ProviderKind;
+        let ids = |k| registry.providers(k).map(|i| i.id.to_string()).collect::<Vec<_>>();
+        let mut templates: Vec<PathBuf> = std::fs::read_dir(tasks_dir)
+            .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "ron")).collect())
+            .unwrap_or_default();
+        templates.sort();
+        Self {
+            modes: ids(ProviderKind::Mode),
+            robots: ids(ProviderKind::Robot),
+            templates,
+            active_mode: providers.id(ProviderKind::Mode).map(|i| i.to_string()),
+            active_robot: providers.id(ProviderKind::Robot).map(|i| i.to_string()),
+        }
+    }
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| p.display().to_string())
+}
+
+fn id_combo(ui: &mut egui::Ui, salt: &str, value: &mut String, active: Option<&String>, ids: &[String]) {
+    if value.is_empty()
+        && let Some(a) = active
+    {
+        value.clone_from(a);
+    }
+    egui::ComboBox::from_id_salt(salt).selected_text(value.as_str()).width(200.0).show_ui(ui, |ui| {
+        for id in ids {
+            ui.selectable_value(value, id.clone(), id);
+        }
+    });
+}
+
+/// The "New task" form; queues [`PanelAction::NewTask`] on Create.
+fn new_task_form(ui: &mut egui::Ui, panel: &mut SessionPanel, choices: &NewTaskChoices, actions: &mut PanelActions) {
+    let templated = panel.new_template.is_some();
+    egui::Grid::new("new-task").show(ui, |ui| {
+        ui.label("template");
+        let shown = panel.new_template.as_deref().map(file_name).unwrap_or_else(|| "none (blank page)".into());
+        egui::ComboBox::from_id_salt("new-task-template").selected_text(shown).width(200.0).show_ui(ui, |ui| {
+            ui.selectable_value(&mut panel.new_template, None, "none (blank page)");
+            for t in &choices.templates {
+                ui.selectable_value(&mut panel.new_template, Some(t.clone()), file_name(t));
+            }
+        });
+        ui.end_row();
+        ui.add_enabled_ui(!templated, |ui| ui.label("mode"));
+        ui.add_enabled_ui(!templated, |ui| id_combo(ui, "new-task-mode", &mut panel.new_mode, choices.active_mode.as_ref(), &choices.modes));
+        ui.end_row();
+        ui.add_enabled_ui(!templated, |ui| ui.label("robot"));
+        ui.add_enabled_ui(!templated, |ui| id_combo(ui, "new-task-robot", &mut panel.new_robot, choices.active_robot.as_ref(), &choices.robots));
+        ui.end_row();
+    });
+    if templated {
+        ui.weak("the template's mode, robot, volumes and settings; no events");
+    }
+    let ready = templated || !(panel.new_mode.is_empty() || panel.new_robot.is_empty());
+    if ui.add_enabled(ready, egui::Button::new("Create")).on_hover_text("start this task in place of the session (save first to keep it)").clicked() {
+        actions.0.push(PanelAction::NewTask(NewTask { mode: panel.new_mode.clone(), robot: panel.new_robot.clone(), template: panel.new_template.clone() }));
+    }
 }
 
 /// "12 s ago", "3 min ago".
@@ -72,43 +160,59 @@ pub fn session_panel(
     mut panel: ResMut<SessionPanel>,
     es: Res<EditorSession>,
     time: Res<Time>,
+    registry: Res<crate::providers::ProviderRegistry>,
+    providers: Res<crate::providers::Providers>,
     mut actions: ResMut<PanelActions>,
+    mut choices: Local<Option<NewTaskChoices>>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     if let Some(f) = &es.load_failure {
         load_failure_window(ctx, f, &mut actions);
     }
-    dock.section(ctx, "Session", |ui| {
-        let path = es.session.as_ref().map(|s| s.path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "(never saved)".into()));
-        let open = path.is_some();
-        ui.label(format!("file: {}", path.unwrap_or_else(|| "no session open".into())));
-        ui.horizontal(|ui| {
-            if ui.add_enabled(open, egui::Button::new("Save")).on_hover_text("Ctrl+S").clicked() {
-                actions.0.push(PanelAction::Save(None));
-            }
-            if ui.add_enabled(open, egui::Button::new("Undo")).on_hover_text("Ctrl+Z").clicked() {
-                actions.0.push(PanelAction::Undo);
-            }
-            if ui.add_enabled(open, egui::Button::new("Redo")).on_hover_text("Ctrl+Y").clicked() {
-                actions.0.push(PanelAction::Redo);
-            }
-        });
-        ui.horizontal(|ui| {
-            ui.add(egui::TextEdit::singleline(&mut panel.save_as).hint_text("path/to/session.ron").desired_width(260.0));
-            let name = panel.save_as.trim();
-            if ui.add_enabled(open && !name.is_empty(), egui::Button::new("Save as")).clicked() {
-                actions.0.push(PanelAction::Save(Some(PathBuf::from(name))));
-            }
-        });
-        let now = time.elapsed_secs_f64();
-        let line = status_line(es.status.as_deref(), es.dirty, es.last_autosave.as_ref().map(|(p, t)| (p.as_path(), *t)), now);
-        if es.dirty {
-            ui.colored_label(egui::Color32::from_rgb(230, 180, 60), line);
-        } else {
-            ui.weak(line);
+    // Gathered once; the active providers follow the session.
+    let choices = choices.get_or_insert_with(|| NewTaskChoices::gather(&registry.0, &providers, &crate::assets::assets_root().join("tasks")));
+    choices.active_mode = providers.id(rpar_sdk::ProviderKind::Mode).map(|i| i.to_string());
+    choices.active_robot = providers.id(rpar_sdk::ProviderKind::Robot).map(|i| i.to_string());
+    let now = time.elapsed_secs_f64();
+    dock.section(ctx, "Session", |ui| session_contents(ui, &mut panel, &es, now, choices, &mut actions));
+    Ok(())
+}
+
+/// The session panel's contents (drawn by [`session_panel`]; tested alone).
+pub(crate) fn session_contents(ui: &mut egui::Ui, panel: &mut SessionPanel, es: &EditorSession, now: f64, choices: &NewTaskChoices, actions: &mut PanelActions) {
+    let path = es.session.as_ref().map(|s| s.path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "(never saved)".into()));
+    let open = path.is_some();
+    ui.label(format!("file: {}", path.unwrap_or_else(|| "no session open".into())));
+    ui.horizontal(|ui| {
+        let saved_before = es.session.as_ref().is_some_and(|s| s.path.is_some());
+        if ui.add_enabled(saved_before, egui::Button::new("Save")).on_hover_text("Ctrl+S").clicked() {
+            actions.0.push(PanelAction::Save(None));
+        }
+        if ui.add_enabled(open, egui::Button::new("Undo")).on_hover_text("Ctrl+Z").clicked() {
+            actions.0.push(PanelAction::Undo);
+        }
+        if ui.add_enabled(open, egui::Button::new("Redo")).on_hover_text("Ctrl+Y").clicked() {
+            actions.0.push(PanelAction::Redo);
         }
     });
-    Ok(())
+    ui.horizontal(|ui| {
+        ui.add(egui::TextEdit::singleline(&mut panel.save_as).hint_text("path/to/task.ron").desired_width(220.0));
+        let name = panel.save_as.trim();
+        if ui
+            .add_enabled(open && !name.is_empty(), egui::Button::new("Save as task"))
+            .on_hover_text("write the task with everything done so far: `rpar plan` runs it, `rpar edit` opens it")
+            .clicked()
+        {
+            actions.0.push(PanelAction::Save(Some(PathBuf::from(name))));
+        }
+    });
+    egui::CollapsingHeader::new("New task").id_salt("new-task-header").default_open(!open).show(ui, |ui| new_task_form(ui, panel, choices, actions));
+    let line = status_line(es.status.as_deref(), es.dirty, es.last_autosave.as_ref().map(|(p, t)| (p.as_path(), *t)), now);
+    if es.dirty {
+        ui.colored_label(egui::Color32::from_rgb(230, 180, 60), line);
+    } else {
+        ui.weak(line);
+    }
 }
 
 #[cfg(test)]

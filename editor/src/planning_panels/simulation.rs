@@ -355,7 +355,7 @@ pub fn simulation_panel(
     Ok(())
 }
 
-fn simulation_contents(ui: &mut egui::Ui, es: &EditorSession, state: &PlanState, playback: &Playback, actions: &mut PanelActions) {
+pub(crate) fn simulation_contents(ui: &mut egui::Ui, es: &EditorSession, state: &PlanState, playback: &Playback, actions: &mut PanelActions) {
     let (Some(session), Some(context)) = (&es.session, &es.context) else {
         ui.weak("no session open");
         return;

@@ -282,7 +282,7 @@ pub fn trajectory_panel(
     Ok(())
 }
 
-fn trajectory_contents(ui: &mut egui::Ui, panel: &mut TrajectoryPanel, es: &EditorSession, state: &PlanState, actions: &mut PanelActions) {
+pub(crate) fn trajectory_contents(ui: &mut egui::Ui, panel: &mut TrajectoryPanel, es: &EditorSession, state: &PlanState, actions: &mut PanelActions) {
     let Some(session) = &es.session else {
         ui.weak("no session open: open a task (rpar edit TASK.ron) to plan");
         return;
