@@ -9,6 +9,8 @@ packages=(
   libxcursor-dev libxi-dev libxrandr-dev
   # headless rendering for the screenshot test: Xvfb + Mesa's software Vulkan
   xvfb xauth mesa-vulkan-drivers libvulkan1
+  # synthetic key and mouse events for the window test (editor/tests/window.rs)
+  xdotool
   # OpenCV 4.6 (ArUco, calib3d) and clang for the opencv crate's bindings
   clang libclang-dev libopencv-dev libopencv-contrib-dev
 )

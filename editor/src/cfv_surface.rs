@@ -5,8 +5,10 @@
 
 use nalgebra::{Point3, Vector3};
 
-/// Sphere items with more spheres than this are drawn as their union's surface.
-pub const SURFACE_MIN_SPHERES: usize = 64;
+/// Sphere items with more spheres than this are drawn as their union's
+/// surface: a few dozen overlapping translucent spheres (a short sweep with
+/// a large r0) already stack into an opaque blob that hides the path.
+pub const SURFACE_MIN_SPHERES: usize = 8;
 
 /// Most grid corners used; the cell grows to stay under it.
 const MAX_CORNERS: usize = 4_000_000;

@@ -49,6 +49,9 @@ pub struct EditOptions {
 /// The camera egui draws with: the whole window, after the 3-D view, only UI.
 fn spawn_ui_camera(mut commands: Commands, mut settings: ResMut<bevy_egui::EguiGlobalSettings>) {
     settings.auto_create_primary_context = false;
+    // Keys typed into a panel's field (a file name, a gain) are the
+    // field's, not the probe's or the mode's (W/S/A/D, Enter, Space).
+    settings.enable_absorb_bevy_input_system = true;
     commands.spawn((
         bevy_egui::PrimaryEguiContext,
         Camera2d,
@@ -111,6 +114,7 @@ pub fn build_app(registry: Arc<Registry>, selection: Selection, options: EditOpt
             .add_systems(bevy_egui::EguiPrimaryContextPass, crate::cell_setup::cell_setup_panel.run_if(crate::panels::panel_shown(rpar_study::Panel::CellSetup)).in_set(crate::panels::PanelsSet))
             .add_systems(Update, crate::cell_setup::draw_measured_base);
     }
+    app.add_systems(Update, screenshot_key);
     if let Some(path) = options.screenshot {
         app.insert_resource(ScreenshotRequest {
             path,
@@ -120,6 +124,23 @@ pub fn build_app(registry: Arc<Registry>, selection: Selection, options: EditOpt
         .add_systems(Last, take_screenshot);
     }
     app
+}
+
+/// F12 writes the window to `rpar-screenshot-N.png` (the first free N) in
+/// `$RPAR_SCREENSHOT_DIR`, else the working folder.
+fn screenshot_key(mut commands: Commands, keys: Res<ButtonInput<KeyCode>>, es: Option<ResMut<crate::session::EditorSession>>) {
+    if !keys.just_pressed(KeyCode::F12) {
+        return;
+    }
+    let dir = std::env::var_os("RPAR_SCREENSHOT_DIR").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("."));
+    let Some(path) = (1..10_000).map(|n| dir.join(format!("rpar-screenshot-{n}.png"))).find(|p| !p.exists()) else {
+        return;
+    };
+    info!("writing screenshot to {}", path.display());
+    if let Some(mut es) = es {
+        es.status = Some(format!("screenshot: {}", path.display()));
+    }
+    commands.spawn(Screenshot::primary_window()).observe(save_to_disk(path));
 }
 
 fn empty_egui_pass(mut contexts: bevy_egui::EguiContexts) -> Result {

@@ -163,7 +163,8 @@ fn manual_probe_input(
             input.wheel = f64::from(s.delta.y);
         }
     }
-    let idle = input.keys_move == [0.0; 3] && input.wheel == 0.0 && !(input.mouse_px != [0.0; 2] && (input.drag_translate || input.drag_rotate));
+    input.reset = keys.just_pressed(KeyCode::Home);
+    let idle = !input.reset && input.keys_move == [0.0; 3] && input.wheel == 0.0 && !(input.mouse_px != [0.0; 2] && (input.drag_translate || input.drag_rotate));
     if !idle {
         tracker.lock().unwrap_or_else(|e| e.into_inner()).manual_input(&input);
     }

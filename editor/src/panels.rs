@@ -59,8 +59,9 @@ pub fn help_lines() -> Vec<String> {
         "Left drag: orbit, right/middle drag: pan, wheel: zoom (3-D view)",
         "V: AR camera view / orbit view",
         "T: simulated trace whole / growing with the playback (Fig. 4.10)",
-        "Virtual probe: W/S A/D Q/E move it along x, y, z of B; Shift + left drag moves, Shift + right drag turns, Shift + wheel: depth",
+        "Virtual probe: W/S A/D Q/E move it along x, y, z of B; Shift + left drag moves, Shift + right drag turns, Shift + wheel: depth; Home: back to its start pose",
         "Ctrl+S: save the session",
+        "F12: save a screenshot (rpar-screenshot-N.png in $RPAR_SCREENSHOT_DIR, else the working folder)",
     ]
     .iter()
     .map(|s| (*s).to_owned())
@@ -208,7 +209,7 @@ pub fn probe_line(probe: &ProbeState) -> String {
 /// work without a camera.
 pub fn probe_guidance(manual: bool, status: Option<&TrackerStatus>) -> Option<String> {
     if manual {
-        return Some("virtual probe: W/S A/D Q/E move the tip along x, y, z of B; Shift + drag moves it in the view, Shift + right drag turns it".to_owned());
+        return Some("virtual probe: W/S A/D Q/E move the tip along x, y, z of B; Shift + drag moves it in the view, Shift + right drag turns it; Home puts it back".to_owned());
     }
     match status {
         None | Some(TrackerStatus::Failed(_)) | Some(TrackerStatus::Lost { .. }) => {
@@ -339,7 +340,7 @@ mod tests {
             assert!(lines.iter().any(|l| l == text), "{action} missing from F1");
             assert!(key_of(action).is_some());
         }
-        for needle in ["F1", "V:", "T:", "Ctrl+S", "W/S A/D Q/E", "Shift + left drag"] {
+        for needle in ["F1", "V:", "T:", "Ctrl+S", "W/S A/D Q/E", "Shift + left drag", "Home", "F12"] {
             assert!(lines.iter().any(|l| l.contains(needle)), "{needle} missing from F1");
         }
         // Every probe action reaches the mode from the panel too.

@@ -128,7 +128,7 @@ fn status_bar(
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     let ids: Vec<String> = ProviderKind::ALL.iter().filter_map(|k| providers.id(*k)).map(|i| i.name().to_owned()).collect();
-    let file = es.session.as_ref().and_then(|s| s.path.as_ref()).map(|p| p.display().to_string());
+    let file = es.session.as_ref().map(|s| s.path.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| format!("{} (never saved)", if s.task.name.is_empty() { "untitled" } else { &s.task.name })));
     let f = status_fields(probe.status.as_ref(), probe.pose.as_ref().is_some_and(|p| p.stale), feed.rate_hz, &plan_status(&state), &ids, file.as_deref(), es.dirty);
     // A bar across the bottom of the window; the 3-D view gets the rest.
     let mut root = egui::Ui::new(ctx.clone(), "status-root".into(), egui::UiBuilder::new().layer_id(egui::LayerId::background()).max_rect(ctx.viewport_rect()));

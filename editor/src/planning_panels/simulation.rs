@@ -318,8 +318,7 @@ fn mu_plot(ui: &mut egui::Ui, report: &SimReport, now: f64) {
 fn hints_list(ui: &mut egui::Ui, hints: &[TuningHint], kappa_v: f64, enabled: bool, actions: &mut PanelActions) {
     for h in hints {
         ui.horizontal_wrapped(|ui| {
-            let mark = if h.warning { "⚠" } else { "✔" };
-            ui.label(format!("{mark} {}", h.text));
+            // The button first: it stays where the eye and the pointer expect it.
             if let Some(a) = &h.action
                 && ui.add_enabled(enabled, egui::Button::new("apply")).clicked()
             {
@@ -332,6 +331,8 @@ fn hints_list(ui: &mut egui::Ui, hints: &[TuningHint], kappa_v: f64, enabled: bo
                     }
                 }
             }
+            let mark = if h.warning { "⚠" } else { "✔" };
+            ui.label(format!("{mark} {}", h.text));
         });
     }
 }
@@ -355,6 +356,9 @@ pub fn simulation_panel(
     Ok(())
 }
 
+/// The simulation panel's contents: first the result (a halt with its
+/// cause and the one-click fix, or the completed run) and the playback, then
+/// the controller (law, gains), then m_u over time and the tuning hints.
 pub(crate) fn simulation_contents(ui: &mut egui::Ui, es: &EditorSession, state: &PlanState, playback: &Playback, actions: &mut PanelActions) {
     let (Some(session), Some(context)) = (&es.session, &es.context) else {
         ui.weak("no session open");
@@ -362,6 +366,53 @@ pub(crate) fn simulation_contents(ui: &mut egui::Ui, es: &EditorSession, state: 
     };
     let gains = context.sim_config().gains;
     let law = session.task.simulation.law;
+    let kappa_v = session.task.plan.kappa_v;
+    let shown = shown_plan(state);
+    stale_banner(ui, &shown, state);
+    let outcome = shown.outcome();
+    let current = matches!(shown, ShownPlan::Current(_));
+    let report = outcome.and_then(|o| o.simulation());
+    let mut hints = report.map(|r| tuning_hints(r, &gains, session.task.plan.kappa_tau)).unwrap_or_default();
+    if let (Some(o), Some(r)) = (outcome, report) {
+        let violates = o.execution().is_some_and(|c| c.states > 0 && !c.issues.is_empty());
+        if (r.halt.is_some() || violates)
+            && let Some(t) = o.tuning.as_deref()
+        {
+            hints.insert(0, loop_hint(t));
+        }
+    }
+    // A halt is a notice with its cause and the one-click fix beside it.
+    let suggested = report.and_then(|r| r.halt.as_ref()).and(hints.iter().position(|h| h.action.is_some()));
+    if let Some(o) = outcome {
+        ui.scope(|ui| {
+            if !current {
+                ui.disable();
+            }
+            match report {
+                None => {
+                    ui.weak("no simulation for this result");
+                }
+                Some(r) => {
+                    if let Some(h) = &r.halt {
+                        egui::Frame::new().fill(egui::Color32::from_rgb(110, 25, 25)).inner_margin(6.0).show(ui, |ui| {
+                            ui.colored_label(egui::Color32::WHITE, format!("■ simulation {h}"));
+                            if let Some(i) = suggested {
+                                ui.visuals_mut().override_text_color = Some(egui::Color32::WHITE);
+                                hints_list(ui, &hints[i..=i], kappa_v, current, actions);
+                            }
+                        });
+                    } else {
+                        ui.label(format!("completed: {} steps, max m_u {:.3}, max EE deviation {:.2} mm", r.steps(), r.max_mu(), r.max_ee_deviation_mm()));
+                    }
+                    execution_notice(ui, o.execution(), r.halt.is_some());
+                }
+            }
+            if let Some((end, _)) = playback_extent(state, es).or(o.duration.map(|d| (d, 0.0))) {
+                playback_controls(ui, playback, end, actions);
+            }
+        });
+        ui.separator();
+    }
     ui.horizontal(|ui| {
         ui.label("control law");
         let mut chosen = law;
@@ -378,47 +429,17 @@ pub(crate) fn simulation_contents(ui: &mut egui::Ui, es: &EditorSession, state: 
     if !es.simulate {
         ui.weak("the simulation is off for this session");
     }
-    ui.separator();
-    let shown = shown_plan(state);
-    stale_banner(ui, &shown, state);
-    let Some(outcome) = shown.outcome() else {
-        return;
-    };
-    let current = matches!(shown, ShownPlan::Current(_));
-    ui.scope(|ui| {
-        if !current {
-            ui.disable();
-        }
-        if let Some((end, _)) = playback_extent(state, es).or(outcome.duration.map(|d| (d, 0.0))) {
-            playback_controls(ui, playback, end, actions);
-        }
-        let Some(report) = outcome.simulation() else {
-            ui.weak("no simulation for this result");
-            return;
-        };
-        if let Some(h) = &report.halt {
-            egui::Frame::new().fill(egui::Color32::from_rgb(110, 25, 25)).inner_margin(6.0).show(ui, |ui| {
-                ui.colored_label(egui::Color32::WHITE, format!("■ simulation {h}"));
-            });
-        } else {
-            ui.label(format!(
-                "completed: {} steps, max m_u {:.3}, max EE deviation {:.2} mm",
-                report.steps(),
-                report.max_mu(),
-                report.max_ee_deviation_mm()
-            ));
-        }
-        let violates = execution_notice(ui, outcome.execution(), report.halt.is_some());
-        mu_plot(ui, report, playback.time);
-        ui.strong("Tuning hints (§4.5.2)");
-        let mut hints = tuning_hints(report, &gains, session.task.plan.kappa_tau);
-        if (report.halt.is_some() || violates)
-            && let Some(t) = outcome.tuning.as_deref()
-        {
-            hints.insert(0, loop_hint(t));
-        }
-        hints_list(ui, &hints, session.task.plan.kappa_v, current, actions);
-    });
+    if let Some(r) = report {
+        ui.scope(|ui| {
+            if !current {
+                ui.disable();
+            }
+            mu_plot(ui, r, playback.time);
+            ui.strong("Tuning hints (§4.5.2)");
+            let rest: Vec<TuningHint> = hints.iter().enumerate().filter(|(i, _)| Some(*i) != suggested).map(|(_, h)| h.clone()).collect();
+            hints_list(ui, &rest, kappa_v, current, actions);
+        });
+    }
 }
 
 #[cfg(test)]
