@@ -45,9 +45,14 @@ doc:
 fmt:
 	$(CARGO) fmt --all
 
-# A screenshot of the editor window, for the docs.
+# Screenshots of the editor window for the README: the default run, path
+# following (case II, its ruled surface) and a halted simulation (case I at
+# the thesis gains) with its notice. Each with a fresh dock layout.
+SHOT = env RPAR_LAYOUT_FILE=$$(mktemp -u) $(XVFB) $(CARGO_TARGET_DIR)/debug/rpar edit --screenshot-frame 90
 screenshot: build
-	$(XVFB) $(CARGO_TARGET_DIR)/debug/rpar edit --screenshot-frame 90 --screenshot docs/img/editor.png
+	$(SHOT) --screenshot docs/img/editor.png
+	$(SHOT) --screenshot docs/img/path-following.png assets/tasks/case2-s-curve.ron
+	$(SHOT) --screenshot docs/img/halted.png assets/tasks/case1-pick-and-place.ron
 
 # rpar's TOPP-RA against toppra + pinocchio (PyPI) on UR5 and Scorbot paths;
 # a developer check, not part of `make test` (it needs the Python registry).
