@@ -14,7 +14,9 @@ use bevy_egui::egui;
 use serde::{Deserialize, Serialize};
 
 /// The sections in column order, and whether each starts open.
-pub const SECTIONS: [(&str, bool); 8] = [
+pub const SECTIONS: [(&str, bool); 9] = [
+    // Drawn only in a user-study trial (its clock, its rules, Finish).
+    ("Study trial", true),
     ("Workflow", true),
     ("Simulation", true),
     ("Trajectory", true),

@@ -13,7 +13,7 @@ pub struct StudyPanelPlugin;
 
 impl Plugin for StudyPanelPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<QuestionnaireForm>().add_systems(EguiPrimaryContextPass, study_window);
+        app.init_resource::<QuestionnaireForm>().add_systems(EguiPrimaryContextPass, study_window.in_set(crate::panels::PanelsSet));
     }
 }
 
@@ -45,6 +45,7 @@ impl QuestionnaireForm {
 
 fn study_window(
     mut contexts: EguiContexts,
+    dock: Option<ResMut<crate::dock::Dock>>,
     run: Res<StudyRun>,
     mut commands: ResMut<StudyCommands>,
     mut form: ResMut<QuestionnaireForm>,
@@ -61,7 +62,8 @@ fn study_window(
     };
     match run.phase() {
         TrialPhase::Running => {
-            egui::Window::new(title).anchor(egui::Align2::RIGHT_TOP, [-12.0, 12.0]).resizable(false).show(ctx, |ui| {
+            let contents = |ui: &mut egui::Ui| {
+                ui.strong(&title);
                 header(ui);
                 ui.label(format!("time {:.0} s", run.elapsed_s()));
                 if let Some(n) = p.control_points {
@@ -73,7 +75,15 @@ fn study_window(
                 if ui.button("Finish trial").clicked() {
                     commands.0.push(StudyCommand::Finish);
                 }
-            });
+            };
+            // Docked at the top of the column, clear of the 3-D view; a
+            // trial without panels still gets its window.
+            match dock {
+                Some(mut dock) => dock.section(ctx, "Study trial", contents),
+                None => {
+                    egui::Window::new("Study trial").anchor(egui::Align2::RIGHT_TOP, [-12.0, 12.0]).resizable(false).show(ctx, contents);
+                }
+            }
         }
         // The trial is over: the questionnaire covers the editor.
         phase => {
