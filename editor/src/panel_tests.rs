@@ -222,7 +222,8 @@ fn the_simulation_panel_plays_steps_and_edits_gains() {
     // Kp of joint 1: focusing its field opens it for typing (the old value
     // selected), the new value replaces it, Enter commits.
     let kp_before = h.state().world().resource::<EditorSession>().session.as_ref().and_then(|s| s.task.simulation.kp.clone()).expect("the demo's gains");
-    let field = h.get_all_by_role(egui::accesskit::Role::SpinButton).next().expect("a gain field");
+    let kp0 = format!("{}", kp_before[0]);
+    let field = h.query_all(by().role(egui::accesskit::Role::SpinButton).value(&kp0)).next().expect("the field of Kp of joint 1");
     field.click();
     h.run();
     h.get(by().role(egui::accesskit::Role::SpinButton).predicate(|n| n.is_focused())).type_text("150");
