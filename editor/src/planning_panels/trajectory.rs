@@ -284,7 +284,7 @@ pub fn trajectory_panel(
 
 pub(crate) fn trajectory_contents(ui: &mut egui::Ui, panel: &mut TrajectoryPanel, es: &EditorSession, state: &PlanState, actions: &mut PanelActions) {
     let Some(session) = &es.session else {
-        ui.weak("no session open: open a task (rpar edit TASK.ron) to plan");
+        ui.weak("no session open: Session ▸ New task, or open a task (rpar edit TASK.ron), to plan");
         return;
     };
     let plan = &session.task.plan;
