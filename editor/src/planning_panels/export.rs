@@ -136,80 +136,78 @@ pub(crate) fn export_contents(
     robot: Option<std::sync::Arc<dyn rpar_sdk::RobotModel>>,
     study: Option<&crate::study::StudyRun>,
 ) {
+    let Some(robot) = robot else {
+        ui.weak("no robot model active");
+        return;
+    };
+    let exporters = exporters_for(robot.as_ref());
+    let formats: Vec<(String, String)> = exporters.iter().map(|e| (e.format().to_owned(), e.file_extension().to_owned())).collect();
+    if !formats.iter().any(|(f, _)| *f == panel.format)
+        && let Some((f, ext)) = formats.first()
     {
-        let Some(robot) = robot else {
-            ui.weak("no robot model active");
-            return;
-        };
-        let exporters = exporters_for(robot.as_ref());
-        let formats: Vec<(String, String)> = exporters.iter().map(|e| (e.format().to_owned(), e.file_extension().to_owned())).collect();
-        if !formats.iter().any(|(f, _)| *f == panel.format)
-            && let Some((f, ext)) = formats.first()
+        panel.format = f.clone();
+        panel.path = with_extension(&panel.path, ext);
+    }
+    let plan_period = es.session.as_ref().map(|s| s.task.plan.period_s).unwrap_or(rpar_pipeline::simulate::DEFAULT_CONTROL_PERIOD);
+    let mut period = panel.period.unwrap_or(plan_period);
+    egui::Grid::new("export-grid").show(ui, |ui| {
+        ui.label("format");
+        let before = panel.format.clone();
+        egui::ComboBox::from_id_salt("export-format").selected_text(&panel.format).show_ui(ui, |ui| {
+            for (f, ext) in &formats {
+                ui.selectable_value(&mut panel.format, f.clone(), format!("{f} (.{ext})"));
+            }
+        });
+        if panel.format != before
+            && let Some((_, ext)) = formats.iter().find(|(f, _)| *f == panel.format)
         {
-            panel.format = f.clone();
             panel.path = with_extension(&panel.path, ext);
         }
-        let plan_period = es.session.as_ref().map(|s| s.task.plan.period_s).unwrap_or(rpar_pipeline::simulate::DEFAULT_CONTROL_PERIOD);
-        let mut period = panel.period.unwrap_or(plan_period);
-        egui::Grid::new("export-grid").show(ui, |ui| {
-            ui.label("format");
-            let before = panel.format.clone();
-            egui::ComboBox::from_id_salt("export-format").selected_text(&panel.format).show_ui(ui, |ui| {
-                for (f, ext) in &formats {
-                    ui.selectable_value(&mut panel.format, f.clone(), format!("{f} (.{ext})"));
-                }
-            });
-            if panel.format != before
-                && let Some((_, ext)) = formats.iter().find(|(f, _)| *f == panel.format)
-            {
-                panel.path = with_extension(&panel.path, ext);
-            }
-            ui.end_row();
-            ui.label("file");
-            ui.add(egui::TextEdit::singleline(&mut panel.path).desired_width(260.0));
-            ui.end_row();
-            ui.label("period (s)");
-            if ui.add(egui::DragValue::new(&mut period).speed(0.001).range(1e-4..=1.0).max_decimals(4)).changed() {
-                panel.period = Some(period);
-            }
-            ui.end_row();
-        });
-        ui.checkbox(&mut panel.allow_placeholder_calibration, "allow a placeholder controller calibration")
-            .on_hover_text("write the program even when the robot's calibration (e.g. the ACL encoder counts) is still the shipped placeholder: such a program must not run on a real robot");
-        let shown = shown_plan(state);
-        let current = match shown {
-            ShownPlan::Current(o) if o.trajectory().is_some() => Some(o),
-            _ => None,
-        };
-        if current.is_none() {
-            ui.weak(if shown.is_stale() { "wait for the re-plan: only the current trajectory is exported" } else { "no current trajectory to export" });
+        ui.end_row();
+        ui.label("file");
+        ui.add(egui::TextEdit::singleline(&mut panel.path).desired_width(260.0));
+        ui.end_row();
+        ui.label("period (s)");
+        if ui.add(egui::DragValue::new(&mut period).speed(0.001).range(1e-4..=1.0).max_decimals(4)).changed() {
+            panel.period = Some(period);
         }
-        if ui.add_enabled(current.is_some(), egui::Button::new("Export")).clicked()
-            && let Some(o) = current
-        {
-            // A user-study profile may refuse exporting (logged either way).
-            if let Some(Err(why)) = study.as_ref().map(|s| s.request(rpar_study::Operation::Export)) {
-                panel.last = Some(Err(why));
-            } else {
-                let meta = ExportMeta {
-                    kappa_tau: es.session.as_ref().map(|s| s.task.plan.kappa_tau),
-                    kappa_v: es.session.as_ref().map(|s| s.task.plan.kappa_v),
-                    date: None,
-                    allow_placeholder_calibration: panel.allow_placeholder_calibration,
-                };
-                let path = PathBuf::from(panel.path.trim());
-                panel.last = Some(export_current(o, robot.as_ref(), &panel.format, &path, period, &meta).map(|r| r.to_string()));
-            }
+        ui.end_row();
+    });
+    ui.checkbox(&mut panel.allow_placeholder_calibration, "allow a placeholder controller calibration")
+        .on_hover_text("write the program even when the robot's calibration (e.g. the ACL encoder counts) is still the shipped placeholder: such a program must not run on a real robot");
+    let shown = shown_plan(state);
+    let current = match shown {
+        ShownPlan::Current(o) if o.trajectory().is_some() => Some(o),
+        _ => None,
+    };
+    if current.is_none() {
+        ui.weak(if shown.is_stale() { "wait for the re-plan: only the current trajectory is exported" } else { "no current trajectory to export" });
+    }
+    if ui.add_enabled(current.is_some(), egui::Button::new("Export")).clicked()
+        && let Some(o) = current
+    {
+        // A user-study profile may refuse exporting (logged either way).
+        if let Some(Err(why)) = study.as_ref().map(|s| s.request(rpar_study::Operation::Export)) {
+            panel.last = Some(Err(why));
+        } else {
+            let meta = ExportMeta {
+                kappa_tau: es.session.as_ref().map(|s| s.task.plan.kappa_tau),
+                kappa_v: es.session.as_ref().map(|s| s.task.plan.kappa_v),
+                date: None,
+                allow_placeholder_calibration: panel.allow_placeholder_calibration,
+            };
+            let path = PathBuf::from(panel.path.trim());
+            panel.last = Some(export_current(o, robot.as_ref(), &panel.format, &path, period, &meta).map(|r| r.to_string()));
         }
-        match &panel.last {
-            Some(Ok(m)) => {
-                ui.colored_label(egui::Color32::LIGHT_GREEN, m);
-            }
-            Some(Err(e)) => {
-                ui.colored_label(egui::Color32::LIGHT_RED, format!("not exported: {e}"));
-            }
-            None => {}
+    }
+    match &panel.last {
+        Some(Ok(m)) => {
+            ui.colored_label(egui::Color32::LIGHT_GREEN, m);
         }
+        Some(Err(e)) => {
+            ui.colored_label(egui::Color32::LIGHT_RED, format!("not exported: {e}"));
+        }
+        None => {}
     }
 }
 
