@@ -193,13 +193,25 @@ impl EditorSession {
                 }
             },
         };
+        // Unsaved work of the session replaced is kept in an autosave first.
+        let mut kept = String::new();
+        if let Some(old) = self.session.as_ref().filter(|_| self.dirty) {
+            match old.autosave(&self.autosave_dir) {
+                Ok(p) => kept = format!("; the previous session's unsaved changes are in {}", p.display()),
+                Err(e) => {
+                    self.status = Some(format!("no new task: the unsaved session could not be autosaved first ({e}); save it"));
+                    return false;
+                }
+            }
+        }
         match Session::new_task(&task, &self.registry) {
             Ok((session, planner)) => {
                 self.install(session, planner, providers);
                 self.dirty = false;
                 self.journal = None;
                 self.recovered = None;
-                self.status = Some(format!("new task ({} on {}): Save as task to keep it", task.mode, task.robot));
+                self.last_autosave = None;
+                self.status = Some(format!("new task ({} on {}): Save as task to keep it{kept}", task.mode, task.robot));
                 true
             }
             Err(e) => {

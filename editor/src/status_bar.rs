@@ -115,6 +115,7 @@ fn plan_status(state: &PlanState) -> PlanStatus {
     }
 }
 
+#[allow(clippy::too_many_arguments)] // a Bevy system's resources
 fn status_bar(
     mut contexts: EguiContexts,
     probe: Res<ProbeState>,

@@ -154,6 +154,7 @@ fn load_failure_window(ctx: &egui::Context, failure: &LoadFailure, actions: &mut
 }
 
 /// The session window, and the "could not open" window when needed.
+#[allow(clippy::too_many_arguments)] // a Bevy system's resources
 pub fn session_panel(
     mut contexts: EguiContexts,
     mut dock: ResMut<crate::dock::Dock>,
