@@ -442,6 +442,14 @@ fn a_new_task_from_a_template_keeps_its_section_and_drops_its_events() {
     let kept = status.split("unsaved changes are in ").nth(1).map(PathBuf::from).expect("the autosave is named");
     let autosaved: rpar_pipeline::plan::task::TaskFile = ron::from_str(&std::fs::read_to_string(&kept).expect("autosave written")).expect("a task");
     assert_eq!(autosaved.name, "new task from case2-s-curve", "the replaced session, as it was");
+    // So is it before another file is opened in its place.
+    app.world_mut().resource_mut::<EditorSession>().dirty = true;
+    app.world_mut().resource_mut::<PanelActions>().0.push(PanelAction::Open(template.clone()));
+    app.update();
+    let status = app.world().resource::<EditorSession>().status.clone().unwrap_or_default();
+    assert!(status.starts_with("opened ") && status.contains("unsaved changes are in "), "{status}");
+    app.world_mut().resource_mut::<PanelActions>().0.push(PanelAction::NewTask(crate::session::NewTask { mode: String::new(), robot: String::new(), template: Some(template.clone()) }));
+    app.update();
     // A broken template changes nothing and says why.
     let broken = dir.join("broken.ron");
     std::fs::write(&broken, "Task(robot: ").expect("write");

@@ -180,6 +180,19 @@ impl EditorSession {
         self.load_failure = None;
     }
 
+    /// Before the session is replaced: its unsaved changes go to an
+    /// autosave; what to tell the user ("" when nothing was unsaved), or
+    /// why the session must not be replaced yet.
+    fn keep_unsaved(&self) -> Result<String, String> {
+        match self.session.as_ref().filter(|_| self.dirty) {
+            None => Ok(String::new()),
+            Some(old) => match old.autosave(&self.autosave_dir) {
+                Ok(p) => Ok(format!("; the previous session's unsaved changes are in {}", p.display())),
+                Err(e) => Err(format!("the unsaved session could not be autosaved first ({e}); save it")),
+            },
+        }
+    }
+
     /// Starts a new, never saved session (see [`NewTask`]) in place of the
     /// present one; on failure nothing changes and the status says why.
     pub fn new_task(&mut self, spec: &NewTask, providers: &mut Providers) -> bool {
@@ -193,17 +206,13 @@ impl EditorSession {
                 }
             },
         };
-        // Unsaved work of the session replaced is kept in an autosave first.
-        let mut kept = String::new();
-        if let Some(old) = self.session.as_ref().filter(|_| self.dirty) {
-            match old.autosave(&self.autosave_dir) {
-                Ok(p) => kept = format!("; the previous session's unsaved changes are in {}", p.display()),
-                Err(e) => {
-                    self.status = Some(format!("no new task: the unsaved session could not be autosaved first ({e}); save it"));
-                    return false;
-                }
+        let kept = match self.keep_unsaved() {
+            Ok(k) => k,
+            Err(e) => {
+                self.status = Some(format!("no new task: {e}"));
+                return false;
             }
-        }
+        };
         match Session::new_task(&task, &self.registry) {
             Ok((session, planner)) => {
                 self.install(session, planner, providers);
@@ -246,14 +255,25 @@ impl EditorSession {
                 }),
             },
         };
+        let kept = match &opened {
+            Ok(_) => match self.keep_unsaved() {
+                Ok(k) => k,
+                Err(e) => {
+                    self.status = Some(format!("{} not opened: {e}", path.display()));
+                    return false;
+                }
+            },
+            Err(_) => String::new(),
+        };
         match opened {
             Ok((session, planner, journal, recovered, warning)) => {
                 self.install(session, planner, providers);
-                self.status = Some(match (&recovered, warning) {
+                let opened = match (&recovered, warning) {
                     (Some(r), _) => format!("opened {} and recovered {} unsaved events from its journal (save to keep them)", path.display(), r.events),
                     (None, Some(w)) => format!("opened {}; {w}", path.display()),
                     (None, None) => format!("opened {}", path.display()),
-                });
+                };
+                self.status = Some(opened + &kept);
                 self.dirty = recovered.is_some();
                 self.journal = journal;
                 self.recovered = recovered;
