@@ -1,8 +1,8 @@
 //! The real editor window driven as a user drives it, by synthetic X key
 //! and mouse events (`xdotool`): a blank page with the virtual probe, start
 //! and goal placed, the free space demonstrated, three control points
-//! created, the control law changed, the §4.5.3 loop's suggestion applied
-//! with one click, the program exported — then the program file is checked
+//! created, the control law changed, the halt notice's suggestion (the
+//! §4.5.3 loop's) applied with one click, the program exported — then the program file is checked
 //! and the window's own screenshot (F12) must show the green path and no
 //! halt notice.
 //!
@@ -225,8 +225,12 @@ fn a_blank_task_is_demonstrated_planned_simulated_and_exported_by_keys_and_mouse
     ed.click(988, 229);
     ed.click(985, 275);
     sleep(Duration::from_secs(8));
-    let before = ed.screenshot();
-    if before.halt_notice() {
+    // Usually one click (the loop's κ_τ and gains); a geometry the loop
+    // could not settle offers the halting joint's softer gains, one click each.
+    for _ in 0..4 {
+        if !ed.screenshot().halt_notice() {
+            break;
+        }
         ed.click(892, 101);
         sleep(Duration::from_secs(8));
     }
