@@ -114,14 +114,15 @@ pub const KEY_BINDINGS: [(KeyCode, bool, ProbeAction, &str); 11] = [
 /// Keys that move a user-driven probe (x, y, z of B, negative then positive).
 pub const PROBE_MOVE_KEYS: [(KeyCode, KeyCode); 3] = [(KeyCode::KeyS, KeyCode::KeyW), (KeyCode::KeyA, KeyCode::KeyD), (KeyCode::KeyQ, KeyCode::KeyE)];
 
-/// Mouse and keys to a user-driven tracker ([`Tracker::manual_input`]):
-/// Shift + left drag moves the probe in the view plane, Shift + right drag
-/// turns it, Shift + wheel moves it in depth, W/S A/D Q/E along x, y, z of B.
 /// Whether the tracker is driven by the user's mouse and keys (a virtual
 /// probe): it took a still input when asked once.
 #[derive(Resource, Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct ManualProbe(pub bool);
 
+/// Mouse and keys to a user-driven tracker ([`Tracker::manual_input`]):
+/// Shift + left drag moves the probe in the view plane, Shift + right drag
+/// turns it, Shift + wheel moves it in depth, W/S A/D Q/E along x, y, z of B,
+/// Home puts it back at its start pose.
 #[allow(clippy::too_many_arguments)]
 fn manual_probe_input(
     time: Res<Time>,
@@ -509,6 +510,12 @@ mod tests {
     use std::sync::Arc;
 
     use super::*;
+    use crate::providers::ProvidersPlugin;
+    use nalgebra::{Isometry3, Point3};
+    use rpar_sdk::mode::{PathRequest, StepInfo};
+    use rpar_sdk::prelude::*;
+    use rpar_sdk::registry::{ModeKind, TrackerKind};
+    use rpar_sdk::{ModeError, OverlayItem, Rgba, Selection, Shape, Style, TrackerError};
 
     #[test]
     fn the_rate_counts_fresh_poses_of_the_last_second() {
@@ -521,12 +528,6 @@ mod tests {
         assert!((hz - 31.0).abs() <= 1.0, "{hz}");
         assert_eq!(meter.record(false, 90.0 / 30.0 + 5.0), 0.0);
     }
-    use crate::providers::ProvidersPlugin;
-    use nalgebra::{Isometry3, Point3};
-    use rpar_sdk::mode::{PathRequest, StepInfo};
-    use rpar_sdk::prelude::*;
-    use rpar_sdk::registry::{ModeKind, TrackerKind};
-    use rpar_sdk::{ModeError, OverlayItem, Rgba, Selection, Shape, Style, TrackerError};
 
     /// Two steps: record points on Primary, Confirm moves on; Delete is refused.
     #[derive(Default)]

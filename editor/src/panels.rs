@@ -52,6 +52,9 @@ fn toggle_help(keys: Res<ButtonInput<KeyCode>>, mut help: ResMut<HelpVisible>) {
     }
 }
 
+/// How the virtual probe is driven (F1 and the workflow panel's hint).
+const VIRTUAL_PROBE_KEYS: &str = "W/S A/D Q/E move the tip along x, y, z of B; Shift + left drag moves it in the view, Shift + right drag turns it, Shift + wheel: depth; Home puts it back";
+
 /// Every binding, for the F1 window (tested: nothing bound is left out).
 pub fn help_lines() -> Vec<String> {
     let mut lines: Vec<String> = [
@@ -59,13 +62,13 @@ pub fn help_lines() -> Vec<String> {
         "Left drag: orbit, right/middle drag: pan, wheel: zoom (3-D view)",
         "V: AR camera view / orbit view",
         "T: simulated trace whole / growing with the playback (Fig. 4.10)",
-        "Virtual probe: W/S A/D Q/E move it along x, y, z of B; Shift + left drag moves, Shift + right drag turns, Shift + wheel: depth; Home: back to its start pose",
         "Ctrl+S: save the session",
         "F12: save a screenshot (rpar-screenshot-N.png in $RPAR_SCREENSHOT_DIR, else the working folder)",
     ]
     .iter()
     .map(|s| (*s).to_owned())
     .collect();
+    lines.insert(4, format!("Virtual probe: {VIRTUAL_PROBE_KEYS}"));
     lines.extend(KEY_BINDINGS.iter().map(|(_, _, _, text)| (*text).to_owned()));
     lines.push("Panels: drag the column's left edge to resize it, click a section's title to fold it".to_owned());
     lines
@@ -209,7 +212,7 @@ pub fn probe_line(probe: &ProbeState) -> String {
 /// work without a camera.
 pub fn probe_guidance(manual: bool, status: Option<&TrackerStatus>) -> Option<String> {
     if manual {
-        return Some("virtual probe: W/S A/D Q/E move the tip along x, y, z of B; Shift + drag moves it in the view, Shift + right drag turns it; Home puts it back".to_owned());
+        return Some(format!("virtual probe: {VIRTUAL_PROBE_KEYS}"));
     }
     match status {
         None | Some(TrackerStatus::Failed(_)) | Some(TrackerStatus::Lost { .. }) => {

@@ -163,7 +163,7 @@ fn stale_banner(ui: &mut egui::Ui, shown: &ShownPlan<'_>, state: &PlanState) {
     if shown.is_stale() {
         let why = if state.is_running() {
             "re-planning…"
-        } else if state.cancelled == Some(state.requested) {
+        } else if state.was_cancelled() {
             "re-plan cancelled"
         } else {
             "waiting for the re-plan"
@@ -180,13 +180,7 @@ fn stale_banner(ui: &mut egui::Ui, shown: &ShownPlan<'_>, state: &PlanState) {
 /// `compact`: a narrow bar without text (the status bar says it beside).
 pub(crate) fn job_progress(ui: &mut egui::Ui, state: &PlanState, actions: &mut PanelActions, compact: bool) {
     if let Some(p) = state.progress() {
-        let text = if state.cancelling() {
-            "cancelling…".to_owned()
-        } else if p.total > 1 {
-            format!("{} {}/{}", p.what, p.done, p.total)
-        } else {
-            p.what.clone()
-        };
+        let text = if state.cancelling() { "cancelling…".to_owned() } else { p.to_string() };
         let bar = egui::ProgressBar::new(p.fraction());
         ui.add(if compact { bar.desired_width(80.0).desired_height(10.0) } else { bar.desired_width(220.0).text(text) });
         if ui.add_enabled(!state.cancelling(), egui::Button::new("Cancel")).on_hover_text("stop after the present step; the last good result stays").clicked() {
@@ -196,7 +190,7 @@ pub(crate) fn job_progress(ui: &mut egui::Ui, state: &PlanState, actions: &mut P
     }
     let cut_short = match shown_plan(state) {
         ShownPlan::Current(o) => o.cancelled.clone(),
-        _ if state.cancelled.is_some_and(|g| g == state.requested) => Some("the re-plan: the result shown is the last one finished".to_owned()),
+        _ if state.was_cancelled() => Some("the re-plan: the result shown is the last one finished".to_owned()),
         _ => None,
     };
     if let Some(what) = cut_short {

@@ -120,6 +120,12 @@ impl PlanState {
         self.running.as_ref().is_some_and(|r| r.progress.is_cancelled())
     }
 
+    /// Whether the newest request's job was cancelled (so the result shown,
+    /// if any, is an older one).
+    pub fn was_cancelled(&self) -> bool {
+        self.cancelled == Some(self.requested)
+    }
+
     /// Asks the running job to stop after its present unit of work.
     pub fn cancel(&mut self) {
         if let Some(r) = &self.running {
@@ -176,7 +182,7 @@ fn start_job(world: &mut World) {
     }
     let state = world.resource::<PlanState>();
     let up_to_date = state.current.as_ref().is_some_and(|(g, _)| *g == wanted);
-    if busy || up_to_date || wanted == 0 || state.cancelled == Some(wanted) {
+    if busy || up_to_date || wanted == 0 || state.was_cancelled() {
         return;
     }
     let Some(builder) = world.get_resource::<PlanJobBuilder>().cloned() else {

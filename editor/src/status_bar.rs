@@ -81,8 +81,7 @@ pub fn status_fields(tracker: Option<&TrackerStatus>, stale: bool, hz: f64, plan
     let plan = match plan {
         PlanStatus::None => "plan: none yet".to_owned(),
         PlanStatus::Computing(None) => "plan: computing…".to_owned(),
-        PlanStatus::Computing(Some(p)) if p.total > 1 => format!("plan: computing… {} {}/{}", p.what, p.done, p.total),
-        PlanStatus::Computing(Some(p)) => format!("plan: computing… {}", p.what),
+        PlanStatus::Computing(Some(p)) => format!("plan: computing… {p}"),
         PlanStatus::Cancelled => "plan: re-plan cancelled (the last result is shown)".to_owned(),
         PlanStatus::Stale => "plan: stale (edit pending)".to_owned(),
         PlanStatus::Current { ms, failed: Some(why), .. } => format!("plan: failed in {ms:.0} ms: {why}"),
@@ -109,7 +108,7 @@ fn plan_status(state: &PlanState) -> PlanStatus {
         }
         ShownPlan::Failed { message, stale: false } => PlanStatus::Current { ms: 0.0, gap: None, failed: Some(message.to_owned()) },
         _ if state.is_running() => PlanStatus::Computing(state.progress()),
-        _ if state.cancelled == Some(state.requested) => PlanStatus::Cancelled,
+        _ if state.was_cancelled() => PlanStatus::Cancelled,
         ShownPlan::Stale(_) | ShownPlan::Failed { stale: true, .. } => PlanStatus::Stale,
         ShownPlan::Nothing => PlanStatus::None,
     }

@@ -1,8 +1,12 @@
 //! The `rpar` binary end to end: version, plugin listing, argument errors,
 //! and a real window rendered to a PNG when a display is available.
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::Command;
+
+use common::read_png;
 
 fn rpar() -> Command {
     Command::new(env!("CARGO_BIN_EXE_rpar"))
@@ -74,13 +78,8 @@ fn edit_renders_the_viewport() {
         "rpar edit failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).expect("png written")));
-    let mut reader = decoder.read_info().expect("png header");
-    let mut buf = vec![0; reader.output_buffer_size().expect("size")];
-    let info = reader.next_frame(&mut buf).expect("png data");
-    assert_eq!((info.width, info.height), (640, 400));
-    let channels = info.color_type.samples();
-    let pixels: Vec<&[u8]> = buf[..info.buffer_size()].chunks(channels).collect();
+    let (width, height, pixels) = read_png(&png);
+    assert_eq!((width, height), (640, 400));
     // Background (clear colour ≈ sRGB 28,31,36) covers most of the view…
     let dark = pixels.iter().filter(|p| p[0] < 60 && p[1] < 60 && p[2] < 60).count();
     assert!(dark > pixels.len() / 2, "background not dominant: {dark} of {}", pixels.len());
@@ -93,16 +92,6 @@ fn edit_renders_the_viewport() {
     // …and the red x-axis arrow.
     let red = pixels.iter().filter(|p| p[0] > 150 && p[1] < 90 && p[2] < 90).count();
     assert!(red > 30, "no red axis visible ({red} red pixels)");
-}
-
-fn read_png(path: &std::path::Path) -> (u32, u32, Vec<[u8; 3]>) {
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).expect("png written")));
-    let mut reader = decoder.read_info().expect("png header");
-    let mut buf = vec![0; reader.output_buffer_size().expect("size")];
-    let info = reader.next_frame(&mut buf).expect("png data");
-    let channels = info.color_type.samples();
-    let pixels = buf[..info.buffer_size()].chunks(channels).map(|p| [p[0], p[1], p[2]]).collect();
-    (info.width, info.height, pixels)
 }
 
 /// The default run in AR: the synthetic stereo camera's left image is the

@@ -12,6 +12,8 @@
 //! uses its own layout file); each step's screenshot is kept in the test's
 //! folder when an assertion fails.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::thread::sleep;
@@ -124,23 +126,17 @@ impl Editor {
 
 struct Image {
     width: usize,
-    rgba: Vec<u8>,
+    pixels: Vec<[u8; 3]>,
 }
 
 impl Image {
     fn read(path: &Path) -> Option<Self> {
-        let file = std::fs::File::open(path).ok()?;
-        let mut reader = png::Decoder::new(std::io::BufReader::new(file)).read_info().ok()?;
-        let mut buf = vec![0; reader.output_buffer_size()?];
-        let info = reader.next_frame(&mut buf).ok()?;
-        let channels = info.color_type.samples();
-        let rgba = buf[..info.buffer_size()].chunks(channels).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
-        Some(Self { width: info.width as usize, rgba })
+        let (width, _, pixels) = common::try_read_png(path)?;
+        Some(Self { width: width as usize, pixels })
     }
 
     fn pixel(&self, x: usize, y: usize) -> [u8; 3] {
-        let i = 4 * (y * self.width + x);
-        [self.rgba[i], self.rgba[i + 1], self.rgba[i + 2]]
+        self.pixels[y * self.width + x]
     }
 
     /// Pixels of the lime path (possibly seen through the translucent CFV)

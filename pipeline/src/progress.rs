@@ -25,6 +25,13 @@ impl ProgressState {
     }
 }
 
+/// "κ_τ ladder 3/5"; just the work when it is one unit or of unknown size.
+impl std::fmt::Display for ProgressState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.total > 1 { write!(f, "{} {}/{}", self.what, self.done, self.total) } else { f.write_str(&self.what) }
+    }
+}
+
 /// Shared between a worker and its host (wrap it in an `Arc`).
 #[derive(Debug, Default)]
 pub struct Progress {
@@ -45,7 +52,12 @@ impl Progress {
 
     /// One more unit of the stage finished.
     pub fn advance(&self) {
-        self.lock().done += 1;
+        self.advance_by(1);
+    }
+
+    /// `n` more units finished (or skipped).
+    pub fn advance_by(&self, n: usize) {
+        self.lock().done += n;
     }
 
     /// The last report.
@@ -82,6 +94,9 @@ mod tests {
         let s = p.snapshot();
         assert_eq!((s.what.as_str(), s.done, s.total), ("κ_τ ladder", 2, 4));
         assert_eq!(s.fraction(), 0.5);
+        assert_eq!(s.to_string(), "κ_τ ladder 2/4");
+        p.advance_by(2);
+        assert_eq!(p.snapshot().done, 4);
         assert!(!p.is_cancelled());
         p.cancel();
         p.stage("next", 1);

@@ -224,7 +224,7 @@ pub fn tune_prepared(
             Err(e @ (PlanError::Infeasible { .. } | PlanError::NotConverged { .. })) => {
                 if let Some(p) = progress {
                     // The κ's tries are skipped with it.
-                    (0..config.tries_per_kappa).for_each(|_| p.advance());
+                    p.advance_by(config.tries_per_kappa);
                 }
                 attempts.push(Attempt {
                     kappa_tau,

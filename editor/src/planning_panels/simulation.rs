@@ -85,11 +85,16 @@ pub fn loop_hint(report: &rpar_pipeline::TuningReport) -> TuningHint {
     }
 }
 
+/// Whether the executed motion's check found a violation.
+fn violates(check: Option<&rpar_sdk::mode::MotionCheck>) -> bool {
+    check.is_some_and(|c| c.states > 0 && !c.issues.is_empty())
+}
+
 /// One line on the executed motion's check (issue 18): collision-free with
-/// its margins, or the deepest violation in red. Whether it violates.
-fn execution_notice(ui: &mut egui::Ui, check: Option<&rpar_sdk::mode::MotionCheck>, halted: bool) -> bool {
+/// its margins, or the deepest violation in red.
+fn execution_notice(ui: &mut egui::Ui, check: Option<&rpar_sdk::mode::MotionCheck>, halted: bool) {
     let Some(check) = check.filter(|c| c.states > 0) else {
-        return false;
+        return;
     };
     match check.issues.iter().max_by(|a, b| a.depth.total_cmp(&b.depth)) {
         Some(worst) => {
@@ -99,7 +104,6 @@ fn execution_notice(ui: &mut egui::Ui, check: Option<&rpar_sdk::mode::MotionChec
                     format!("■ executed motion: {} (red on the simulated trace)", rpar_pipeline::plan::report::motion_issue_text(worst)),
                 );
             });
-            true
         }
         None => {
             let upto = if halted { " up to the halt" } else { "" };
@@ -111,7 +115,6 @@ fn execution_notice(ui: &mut egui::Ui, check: Option<&rpar_sdk::mode::MotionChec
                 text += &format!(", ≥ {:.0} mm from obstacles", c * 1e3);
             }
             ui.label(text + ")");
-            false
         }
     }
 }
@@ -347,7 +350,6 @@ pub fn simulation_panel(
     mut actions: ResMut<PanelActions>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
-    // Bottom left, under "Plugins" and "Workflow"; the right column holds "Trajectory".
     let r = ctx.content_rect();
     let max_height = (r.height() * 0.36).clamp(120.0, 320.0);
     dock.section(ctx, "Simulation", |ui| {
@@ -373,13 +375,11 @@ pub(crate) fn simulation_contents(ui: &mut egui::Ui, es: &EditorSession, state: 
     let current = matches!(shown, ShownPlan::Current(_));
     let report = outcome.and_then(|o| o.simulation());
     let mut hints = report.map(|r| tuning_hints(r, &gains, session.task.plan.kappa_tau)).unwrap_or_default();
-    if let (Some(o), Some(r)) = (outcome, report) {
-        let violates = o.execution().is_some_and(|c| c.states > 0 && !c.issues.is_empty());
-        if (r.halt.is_some() || violates)
-            && let Some(t) = o.tuning.as_deref()
-        {
-            hints.insert(0, loop_hint(t));
-        }
+    if let (Some(o), Some(r)) = (outcome, report)
+        && (r.halt.is_some() || violates(o.execution()))
+        && let Some(t) = o.tuning.as_deref()
+    {
+        hints.insert(0, loop_hint(t));
     }
     // A halt is a notice with its cause and the one-click fix beside it.
     let suggested = report.and_then(|r| r.halt.as_ref()).and(hints.iter().position(|h| h.action.is_some()));
