@@ -13,7 +13,24 @@
 use crate::barrier::{BarrierProblem, Weights};
 use crate::gap;
 use crate::newton::{self, NewtonSettings, Workspace};
+use crate::primal_dual::{self, DualScratch};
 use crate::tridiagonal;
+
+/// Working memory of [`continue_to_optimum`], reused between calls.
+#[derive(Clone, Debug, Default)]
+pub struct ExactScratch {
+    /// The continuation's iterate.
+    b: Vec<f64>,
+    /// The primal–dual method's buffers.
+    dual: DualScratch,
+}
+
+impl ExactScratch {
+    /// Bytes held by the buffers (capacity).
+    pub(crate) fn capacity_bytes(&self) -> usize {
+        self.b.capacity() * size_of::<f64>() + self.dual.capacity_bytes()
+    }
+}
 
 /// Stop when the certified gap is below this fraction of the duration: a
 /// "x.xx % slower than T*" is then exact in its last digit. (Much below,
@@ -43,12 +60,34 @@ pub struct ExactOptimum {
     pub iterations: usize,
 }
 
-/// Continues from the strictly feasible barrier solution `b` at
-/// (κ_τ, κ_v) toward κ → 0 in `work` (overwritten). `upper` are the
+/// T* from the strictly feasible barrier solution `b` at (κ_τ, κ_v): the
+/// primal–dual method ([`primal_dual::to_optimum`], a handful of steps),
+/// else the barrier continuation ([`barrier_continuation`]). `upper` are the
 /// feasible set's upper bounds on every b_i (for the certificate). `None`
-/// when no certificate exists (viscous friction) or the continuation stalls
-/// before the target.
+/// when no certificate exists (viscous friction) or both stall before the
+/// target.
 pub fn continue_to_optimum(
+    p: &BarrierProblem,
+    b: &[f64],
+    upper: &[f64],
+    kappa_tau: f64,
+    kappa_v: f64,
+    ws: &mut Workspace,
+    work: &mut ExactScratch,
+) -> Option<ExactOptimum> {
+    if p.viscous || !(kappa_tau > 0.0 && kappa_v > 0.0) {
+        return None;
+    }
+    let w = p.weights(kappa_tau, kappa_v);
+    if let Some(d) = primal_dual::to_optimum(p, b, w, upper, RELATIVE_GAP, &mut work.dual) {
+        return Some(ExactOptimum { t_star: d.duration, lower_bound: d.lower_bound, iterations: d.iterations });
+    }
+    barrier_continuation(p, b, upper, kappa_tau, kappa_v, ws, &mut work.b)
+}
+
+/// Continues the barrier's central path from the solution `b` at
+/// (κ_τ, κ_v) toward κ → 0 in `work` (overwritten), certifying as it goes.
+pub fn barrier_continuation(
     p: &BarrierProblem,
     b: &[f64],
     upper: &[f64],

@@ -53,7 +53,7 @@ pub fn solve_ladder(
     let kvs = sorted_desc(kappa_vs);
     let mut b = prep.start.b.clone();
     let mut ws = Workspace::default();
-    let mut work = Vec::new();
+    let mut work = crate::exact::ExactScratch::default();
     let mut warm = false;
     let mut solved: Vec<LadderEntry> = Vec::with_capacity(kts.len() * kvs.len());
     for (vi, &kv) in kvs.iter().enumerate() {
@@ -100,7 +100,7 @@ pub fn smallest_kappa_for_duration(
     let prep = Prepared::new(robot, path, limits, params.b_start, params.b_end)?;
     let mut b = prep.start.b.clone();
     let mut ws = Workspace::default();
-    let mut work = Vec::new();
+    let mut work = crate::exact::ExactScratch::default();
     let mut best = None;
     let mut warm = false;
     for kt in sorted_desc(kappa_taus) {

@@ -37,6 +37,7 @@ pub mod lp2;
 pub mod newton;
 pub mod output;
 pub mod pathgen;
+pub mod primal_dual;
 pub mod reachability;
 pub mod resample;
 pub mod solve;

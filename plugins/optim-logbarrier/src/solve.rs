@@ -7,7 +7,7 @@ use rpar_sdk::{JointPath, Limits, OptimizerParams, PathDynamics, PlanError, Robo
 
 use crate::barrier::BarrierProblem;
 use crate::coefficients::{self, PathCoefficients, Sampling};
-use crate::exact::{self, ExactOptimum};
+use crate::exact::{self, ExactOptimum, ExactScratch};
 use crate::gap::{self, GapCertificate};
 use crate::newton::{self, NewtonSettings, Workspace};
 use crate::output;
@@ -45,7 +45,7 @@ impl Prepared {
     /// T* of this problem ([`exact::continue_to_optimum`] from the solution
     /// `b` at (κ_τ, κ_v)), computed on the first call and kept: every later
     /// solve of the prepared path gets the same value. `work` is scratch.
-    pub fn exact_optimum(&self, b: &[f64], kappa_tau: f64, kappa_v: f64, ws: &mut Workspace, work: &mut Vec<f64>) -> Option<ExactOptimum> {
+    pub fn exact_optimum(&self, b: &[f64], kappa_tau: f64, kappa_v: f64, ws: &mut Workspace, work: &mut ExactScratch) -> Option<ExactOptimum> {
         *self.exact.get_or_init(|| exact::continue_to_optimum(&self.problem, b, &self.start.upper, kappa_tau, kappa_v, ws, work))
     }
 
@@ -89,8 +89,8 @@ pub(crate) struct Scratch {
     pub(crate) start_scratch: StartScratch,
     newton: Workspace,
     b: Vec<f64>,
-    /// The T* continuation's iterate.
-    exact_b: Vec<f64>,
+    /// The T* computation's buffers.
+    exact_b: ExactScratch,
 }
 
 impl Default for Scratch {
@@ -101,14 +101,14 @@ impl Default for Scratch {
             start_scratch: StartScratch::default(),
             newton: Workspace::default(),
             b: Vec::new(),
-            exact_b: Vec::new(),
+            exact_b: ExactScratch::default(),
         }
     }
 }
 
 impl Scratch {
     fn capacity_bytes(&self) -> usize {
-        self.prep.capacity_bytes() + self.start_scratch.capacity_bytes() + self.newton.capacity_bytes() + (self.b.capacity() + self.exact_b.capacity()) * size_of::<f64>()
+        self.prep.capacity_bytes() + self.start_scratch.capacity_bytes() + self.newton.capacity_bytes() + self.b.capacity() * size_of::<f64>() + self.exact_b.capacity_bytes()
     }
 }
 
@@ -217,7 +217,7 @@ fn solve_with(
     params: &OptimizerParams,
     ws: &mut Workspace,
     b: &mut Vec<f64>,
-    work: &mut Vec<f64>,
+    work: &mut ExactScratch,
 ) -> Result<(Trajectory, usize, f64, Option<GapCertificate>), PlanError> {
     b.clear();
     b.extend_from_slice(&prep.start.b);
@@ -230,7 +230,7 @@ fn solve_with(
 /// T* for a trajectory of `prep` at (κ_τ, κ_v) whose solution is `b`: the
 /// cached optimum, capped at the trajectory's own duration (both are
 /// feasible; the cap only removes round-off at tiny κ).
-pub(crate) fn t_star_for(prep: &Prepared, traj: &Trajectory, b: &[f64], kappa_tau: f64, kappa_v: f64, ws: &mut Workspace, work: &mut Vec<f64>) -> Option<f64> {
+pub(crate) fn t_star_for(prep: &Prepared, traj: &Trajectory, b: &[f64], kappa_tau: f64, kappa_v: f64, ws: &mut Workspace, work: &mut ExactScratch) -> Option<f64> {
     prep.exact_optimum(b, kappa_tau, kappa_v, ws, work).map(|e| e.t_star.min(traj.duration))
 }
 

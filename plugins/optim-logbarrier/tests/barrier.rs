@@ -124,6 +124,36 @@ fn every_solve_reports_the_exact_optimum_t_star() {
 }
 
 #[test]
+fn the_primal_dual_t_star_takes_a_few_steps_and_agrees_with_the_continuation() {
+    // Both ways to T* from a barrier solution — the primal–dual
+    // predictor–corrector and the barrier continuation — end within their
+    // certificates (RELATIVE_GAP) of the independent SOCP optimum; the first
+    // in a handful of steps where the continuation takes tens.
+    use rpar_optim_logbarrier::exact;
+    use rpar_optim_logbarrier::newton::Workspace;
+    use rpar_optim_logbarrier::primal_dual::{self, DualScratch};
+    let n = 60;
+    let path = swing(n);
+    let mut scratch = DualScratch::default();
+    for robot in [torque_bound(), velocity_bound()] {
+        let exact_t = exact_duration(n, &midpoint_rows(&robot, &path), 0.0, 0.0);
+        let prep = Prepared::new(&robot, &path, robot.limits(), 0.0, 0.0).unwrap();
+        for (kt, kv) in [(2.51, 2.51), (0.631, 2.51), (0.04, 0.158), (1e-3, 1e-3)] {
+            let (_, sol) = solve::solve(&prep, &path, &params(kt, kv)).unwrap();
+            let w = prep.problem.weights(kt, kv);
+            let pd = primal_dual::to_optimum(&prep.problem, &sol.b, w, &prep.start.upper, RELATIVE_GAP, &mut scratch).expect("primal–dual reaches the target");
+            let within = |t: f64| t >= exact_t * (1.0 - 1e-9) && t - exact_t <= RELATIVE_GAP * exact_t;
+            assert!(within(pd.duration), "κ=({kt},{kv}): primal–dual T* = {}, exact {exact_t}", pd.duration);
+            assert!(pd.lower_bound <= exact_t * (1.0 + 1e-9) && pd.duration - pd.lower_bound <= RELATIVE_GAP * pd.duration);
+            let cont = exact::barrier_continuation(&prep.problem, &sol.b, &prep.start.upper, kt, kv, &mut Workspace::default(), &mut Vec::new()).expect("continuation");
+            assert!(within(cont.t_star), "κ=({kt},{kv}): continuation T* = {}, exact {exact_t}", cont.t_star);
+            assert!(pd.iterations <= 12 && pd.iterations < cont.iterations, "κ=({kt},{kv}): {} primal–dual steps, {} continuation steps", pd.iterations, cont.iterations);
+            eprintln!("κ=({kt},{kv}): primal–dual {} steps, continuation {} Newton steps", pd.iterations, cont.iterations);
+        }
+    }
+}
+
+#[test]
 fn the_ladder_shares_one_t_star() {
     let path = swing(40);
     let robot = torque_bound();

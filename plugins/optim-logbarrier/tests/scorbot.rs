@@ -104,3 +104,35 @@ fn every_kappa_pair_of_the_thesis_ladders_gets_the_same_t_star() {
         assert!(hi - lo <= rpar_optim_logbarrier::exact::RELATIVE_GAP * lo, "T* from {lo} to {hi}");
     }
 }
+
+#[test]
+fn the_primal_dual_method_reaches_t_star_from_every_thesis_kappa_in_a_few_steps() {
+    // T* of every call comes from the predictor–corrector, not the slow
+    // fallback: it meets RELATIVE_GAP from each κ pair of the thesis ladders
+    // on the Scorbot (torque- and velocity-bound), at the same T*.
+    use rpar_optim_logbarrier::exact::RELATIVE_GAP;
+    use rpar_optim_logbarrier::primal_dual::{self, DualScratch};
+    use rpar_optim_logbarrier::solve::{self, Prepared};
+    let robot = load_robot("scorbot-er7", &repo_assets_root()).unwrap();
+    let path = scorbot_path(200);
+    let mut scratch = DualScratch::default();
+    for vel in [Some(5.0), None] {
+        let lim = limits(&robot, vel);
+        let prep = Prepared::new(&robot, &path, &lim, 0.0, 0.0).unwrap();
+        let (mut lo, mut hi, mut most) = (f64::INFINITY, 0.0f64, 0);
+        for kt in rpar_sdk::optimizer::KAPPA_TAU_LADDER {
+            for kv in rpar_sdk::optimizer::KAPPA_V_LADDER {
+                let p = OptimizerParams { kappa_tau: kt, kappa_v: kv, ..OptimizerParams::default() };
+                let (_, sol) = solve::solve(&prep, &path, &p).unwrap();
+                let w = prep.problem.weights(kt, kv);
+                let d = primal_dual::to_optimum(&prep.problem, &sol.b, w, &prep.start.upper, RELATIVE_GAP, &mut scratch)
+                    .unwrap_or_else(|| panic!("κ = ({kt}, {kv}): the primal–dual method fell short"));
+                assert!(d.lower_bound <= d.duration && d.duration - d.lower_bound <= RELATIVE_GAP * d.duration);
+                (lo, hi, most) = (lo.min(d.duration), hi.max(d.duration), most.max(d.iterations));
+            }
+        }
+        eprintln!("vel {vel:?}: T* {lo} … {hi}, at most {most} predictor–corrector steps");
+        assert!(hi - lo <= RELATIVE_GAP * lo, "T* from {lo} to {hi}");
+        assert!(most <= 15, "{most} steps");
+    }
+}
