@@ -5,6 +5,9 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use rpar_optim_logbarrier::solve::{optimize, solve};
+use rpar_optim_logbarrier::exact::{self, RELATIVE_GAP};
+use rpar_optim_logbarrier::newton::Workspace;
+use rpar_optim_logbarrier::primal_dual::{self, DualScratch};
 use rpar_optim_logbarrier::start::feasible_start;
 use rpar_optim_logbarrier::{LogBarrierOptimizer, Prepared, joint_path_from_fns, reachability::ReachabilityOptimizer};
 use rpar_robot_serial::{load_robot, plugin::repo_assets_root};
@@ -36,8 +39,12 @@ fn bench(c: &mut Criterion) {
             g.bench_with_input(BenchmarkId::from_parameter(n), &p, |b, p| b.iter(|| optimize(&robot, p, &lim, &params).unwrap()));
         }
         g.finish();
-        let mut g = c.benchmark_group(format!("reachability/{name}"));
+        // The thesis' (and the editor's) κ = (0.631, 2.51): T* is furthest
+        // from the barrier solution there.
+        let thesis = OptimizerParams { kappa_tau: 0.631, kappa_v: 2.51, ..OptimizerParams::default() };
         let p = path(200);
+        c.benchmark_group(format!("log-barrier-thesis-kappa/{name}")).bench_function("200", |b| b.iter(|| optimize(&robot, &p, &lim, &thesis).unwrap()));
+        let mut g = c.benchmark_group(format!("reachability/{name}"));
         g.bench_function("200", |b| b.iter(|| ReachabilityOptimizer.optimize(&robot, &p, &lim, &params).unwrap()));
         g.finish();
     }
@@ -50,6 +57,20 @@ fn bench(c: &mut Criterion) {
         let mut g = c.benchmark_group(format!("parts/{name}"));
         g.bench_function("start/200", |b| b.iter(|| feasible_start(&prep.problem).unwrap()));
         g.bench_function("newton/200", |b| b.iter(|| solve(&prep, &p, &params).unwrap()));
+        // T* alone from the barrier solution: the primal–dual method and the
+        // barrier continuation it replaced (now its fallback).
+        for (label, kt, kv) in [("", params.kappa_tau, params.kappa_v), ("-thesis-kappa", 0.631, 2.51)] {
+            let (_, sol) = solve(&prep, &p, &OptimizerParams { kappa_tau: kt, kappa_v: kv, ..params }).unwrap();
+            let w = prep.problem.weights(kt, kv);
+            let mut scratch = DualScratch::default();
+            g.bench_function(format!("t-star-primal-dual{label}/200"), |b| {
+                b.iter(|| primal_dual::to_optimum(&prep.problem, &sol.b, w, &prep.start.upper, RELATIVE_GAP, &mut scratch).unwrap())
+            });
+            let mut work = Vec::new();
+            g.bench_function(format!("t-star-continuation{label}/200"), |b| {
+                b.iter(|| exact::barrier_continuation(&prep.problem, &sol.b, &prep.start.upper, kt, kv, &mut Workspace::default(), &mut work).unwrap())
+            });
+        }
         g.finish();
     }
     // The κ_τ ladder (5 values, κ_v = 2.51) at N = 200: one `optimize` per κ

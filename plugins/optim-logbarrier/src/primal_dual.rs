@@ -32,7 +32,7 @@
 //! whose certified gap is below the target, so the figure it returns is
 //! certified whatever the steps did.
 
-#![allow(clippy::needless_range_loop)] // segment index i ties b, the rows and the free variables together
+#![allow(clippy::needless_range_loop)] // index k ties b, the residual and the bounds together
 
 use crate::barrier::{BarrierProblem, Weights};
 use crate::tridiagonal;
@@ -46,115 +46,313 @@ const MAX_HALVINGS: usize = 10;
 /// Fraction of the distance to the boundary a step may go.
 const TO_BOUNDARY: f64 = 0.995;
 
-/// Row kinds per (segment, joint), in this order in the row arrays.
-const UPPER: usize = 0;
-const LOWER: usize = 1;
-const VELOCITY: usize = 2;
+/// The rows that constrain b, as structure of arrays grouped by segment:
+/// the rows `start[i] .. start[i + 1]` are `s_r = c_r − ax_r b_i − ay_r b_{i+1}`
+/// (a torque row with α = β = 0 or a velocity row with kv = 0 is constant
+/// and left out). Each pass sums a segment's rows in registers before it
+/// touches b's arrays: a scatter per row would chain every row of a segment
+/// through one memory cell.
+#[derive(Clone, Debug, Default)]
+struct Rows {
+    start: Vec<usize>,
+    ax: Vec<f64>,
+    ay: Vec<f64>,
+    c: Vec<f64>,
+    /// The barrier weight of the row (its dual at the start is w/s).
+    w: Vec<f64>,
+}
+
+impl Rows {
+    fn build(&mut self, p: &BarrierProblem, w: Weights) {
+        for v in [&mut self.ax, &mut self.ay, &mut self.c, &mut self.w] {
+            v.clear();
+        }
+        self.start.clear();
+        let nd = p.ndof;
+        for i in 0..p.n {
+            self.start.push(self.ax.len());
+            for j in 0..nd {
+                let k = i * nd + j;
+                let (al, be, g) = (p.alpha[k], p.beta[k], p.g[k]);
+                if al != 0.0 || be != 0.0 {
+                    self.push(al, be, p.tau_max[j] - g, w.tau);
+                    self.push(-al, -be, g - p.tau_min[j], w.tau);
+                }
+                if p.kv[k] != 0.0 {
+                    self.push(p.kv[k], p.kv[k], p.vmax2[j], w.vel);
+                }
+            }
+        }
+        self.start.push(self.ax.len());
+    }
+
+    fn push(&mut self, ax: f64, ay: f64, c: f64, w: f64) {
+        self.ax.push(ax);
+        self.ay.push(ay);
+        self.c.push(c);
+        self.w.push(w);
+    }
+
+    fn len(&self) -> usize {
+        self.ax.len()
+    }
+
+    /// The rows of segment i.
+    #[inline]
+    fn of(&self, i: usize) -> std::ops::Range<usize> {
+        self.start[i]..self.start[i + 1]
+    }
+
+    fn capacity_bytes(&self) -> usize {
+        self.start.capacity() * size_of::<usize>() + (self.ax.capacity() + self.ay.capacity() + self.c.capacity() + self.w.capacity()) * size_of::<f64>()
+    }
+}
+
+/// One iterate: b with its slacks, duals and the quantities at it. The
+/// derivative arrays are indexed by b's index 0 … N (only 1 … N − 1 are
+/// free; `off[i]` couples b_i and b_{i+1}).
+#[derive(Clone, Debug, Default)]
+struct Iterate {
+    b: Vec<f64>,
+    slack: Vec<f64>,
+    inv_slack: Vec<f64>,
+    lam: Vec<f64>,
+    grad0: Vec<f64>,
+    diag: Vec<f64>,
+    off: Vec<f64>,
+    resid: Vec<f64>,
+    duration: f64,
+    /// Σ λ s.
+    complementarity: f64,
+    gap: f64,
+}
+
+impl Iterate {
+    fn resize(&mut self, n: usize, rows: usize) {
+        for v in [&mut self.b, &mut self.grad0, &mut self.diag, &mut self.off, &mut self.resid] {
+            v.clear();
+            v.resize(n + 1, 0.0);
+        }
+        for v in [&mut self.slack, &mut self.inv_slack, &mut self.lam] {
+            v.clear();
+            v.resize(rows, 0.0);
+        }
+    }
+
+    fn capacity_bytes(&self) -> usize {
+        [&self.b, &self.slack, &self.inv_slack, &self.lam, &self.grad0, &self.diag, &self.off, &self.resid].iter().map(|v| v.capacity()).sum::<usize>() * size_of::<f64>()
+    }
+
+    /// Slacks, duals and their inverses at `b` with λ = `lam_of(r, s_r)`,
+    /// then T(b), ∇T, ∇²T with the rows' Σ (λ/s) a aᵀ, the residual
+    /// ∇T + Σ λ a and the certified gap, in one pass over the rows. False
+    /// (and the rest unset) if `b` is not strictly feasible.
+    fn evaluate(&mut self, p: &BarrierProblem, rows: &Rows, upper: &[f64], lam_of: impl Fn(usize, f64) -> f64) -> bool {
+        let n = p.n;
+        if self.b[1..n].iter().any(|x| !(*x > 0.0 && x.is_finite())) {
+            return false;
+        }
+        self.duration = time_derivatives(p, &self.b, &mut self.grad0, &mut self.diag, &mut self.off);
+        self.resid.copy_from_slice(&self.grad0);
+        let (b, resid, diag, off) = (&self.b, &mut self.resid, &mut self.diag, &mut self.off);
+        let mut complementarity = 0.0;
+        let mut feasible = true;
+        for i in 0..n {
+            let (x, y) = (b[i], b[i + 1]);
+            let (mut gx, mut gy, mut hxx, mut hxy, mut hyy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for r in rows.of(i) {
+                let (ax, ay) = (rows.ax[r], rows.ay[r]);
+                let s = rows.c[r] - ax * x - ay * y;
+                feasible &= s > 0.0;
+                let l = lam_of(r, s);
+                let is = 1.0 / s;
+                self.slack[r] = s;
+                self.inv_slack[r] = is;
+                self.lam[r] = l;
+                let h = l * is;
+                complementarity += l * s;
+                gx += l * ax;
+                gy += l * ay;
+                hxx += h * ax * ax;
+                hxy += h * ax * ay;
+                hyy += h * ay * ay;
+            }
+            resid[i] += gx;
+            resid[i + 1] += gy;
+            diag[i] += hxx;
+            diag[i + 1] += hyy;
+            off[i] += hxy;
+        }
+        if !feasible {
+            return false;
+        }
+        self.complementarity = complementarity;
+        // T* ≥ T(b) − Σ λ s − ε: the Lagrangian's linear lower bound over the
+        // box 0 ≤ b ≤ B ([`crate::gap`]).
+        let mut eps = 0.0;
+        for k in 1..n {
+            let (r, bk, ub) = (self.resid[k], self.b[k], upper[k]);
+            eps += if r >= 0.0 { r * bk } else { -r * (ub - bk).max(0.0) };
+        }
+        let gap = complementarity + eps + 4.0 * n as f64 * f64::EPSILON * self.duration;
+        self.gap = if gap.is_finite() && self.duration.is_finite() { gap } else { f64::INFINITY };
+        true
+    }
+}
 
 /// Working memory, reused between calls.
 #[derive(Clone, Debug, Default)]
 pub struct DualScratch {
-    b: Vec<f64>,
-    lam: Vec<f64>,
-    slack: Vec<f64>,
-    grad0: Vec<f64>,
-    diag: Vec<f64>,
-    off: Vec<f64>,
-    t_b: Vec<f64>,
-    t_lam: Vec<f64>,
-    t_slack: Vec<f64>,
-    t_grad0: Vec<f64>,
-    t_diag: Vec<f64>,
-    t_off: Vec<f64>,
-    resid: Vec<f64>,
+    rows: Rows,
+    at: Iterate,
+    trial: Iterate,
+    /// Per row: the predictor's Δs Δλ, then the corrector's
+    /// complementarity target σμ − Δs Δλ.
+    target: Vec<f64>,
+    /// Per row: the corrector's Δλ.
+    dl: Vec<f64>,
+    /// The step over b 0 … N (0 at the fixed ends).
+    db: Vec<f64>,
     rhs: Vec<f64>,
-    dir_aff: Vec<f64>,
     dir: Vec<f64>,
     solve_scratch: Vec<f64>,
 }
 
 impl DualScratch {
-    fn resize(&mut self, n: usize, rows: usize) {
-        let m = n.saturating_sub(1);
-        for v in [&mut self.b, &mut self.t_b] {
-            v.resize(n + 1, 0.0);
-        }
-        for v in [&mut self.lam, &mut self.slack, &mut self.t_lam, &mut self.t_slack] {
+    fn resize(&mut self, n: usize) {
+        let rows = self.rows.len();
+        self.at.resize(n, rows);
+        self.trial.resize(n, rows);
+        for v in [&mut self.target, &mut self.dl] {
+            v.clear();
             v.resize(rows, 0.0);
         }
-        for v in [&mut self.grad0, &mut self.diag, &mut self.t_grad0, &mut self.t_diag, &mut self.resid, &mut self.rhs, &mut self.dir_aff, &mut self.dir, &mut self.solve_scratch] {
-            v.resize(m, 0.0);
-        }
-        for v in [&mut self.off, &mut self.t_off] {
-            v.resize(m.saturating_sub(1), 0.0);
+        self.db.clear();
+        self.db.resize(n + 1, 0.0);
+        for v in [&mut self.rhs, &mut self.dir, &mut self.solve_scratch] {
+            v.clear();
+            v.resize(n.saturating_sub(1), 0.0);
         }
     }
 
     /// Bytes held by the buffers (capacity).
     pub(crate) fn capacity_bytes(&self) -> usize {
-        [
-            &self.b, &self.lam, &self.slack, &self.grad0, &self.diag, &self.off, &self.t_b, &self.t_lam, &self.t_slack, &self.t_grad0, &self.t_diag,
-            &self.t_off, &self.resid, &self.rhs, &self.dir_aff, &self.dir, &self.solve_scratch,
-        ]
-        .iter()
-        .map(|v| v.capacity())
-        .sum::<usize>()
-            * size_of::<f64>()
+        self.rows.capacity_bytes()
+            + self.at.capacity_bytes()
+            + self.trial.capacity_bytes()
+            + [&self.target, &self.dl, &self.db, &self.rhs, &self.dir, &self.solve_scratch].iter().map(|v| v.capacity()).sum::<usize>() * size_of::<f64>()
     }
-}
 
-/// The optimum reached: (T(b), certified lower bound, steps).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DualOptimum {
-    /// T(b) at the last iterate (feasible).
-    pub duration: f64,
-    /// Its certified lower bound on T*.
-    pub lower_bound: f64,
-    /// Predictor–corrector steps taken.
-    pub iterations: usize,
-}
-
-/// The row's gradient a_k over (b_i, b_{i+1}): s_k = c_k − a_kᵀ (b_i, b_{i+1}).
-#[inline]
-fn row_gradient(p: &BarrierProblem, k: usize, kind: usize) -> (f64, f64) {
-    match kind {
-        UPPER => (p.alpha[k], p.beta[k]),
-        LOWER => (-p.alpha[k], -p.beta[k]),
-        _ => (p.kv[k], p.kv[k]),
-    }
-}
-
-/// Whether row `kind` of (segment, joint) `k` constrains b at all.
-#[inline]
-fn row_active(p: &BarrierProblem, k: usize, kind: usize) -> bool {
-    if kind == VELOCITY { p.kv[k] != 0.0 } else { p.alpha[k] != 0.0 || p.beta[k] != 0.0 }
-}
-
-/// Slacks of every row at `b` (1 for a velocity row that does not exist);
-/// false if `b` is not strictly feasible.
-fn slacks(p: &BarrierProblem, b: &[f64], slack: &mut [f64]) -> bool {
-    let n = p.n;
-    if b[1..n].iter().any(|x| !(*x > 0.0 && x.is_finite())) {
-        return false;
-    }
-    let nd = p.ndof;
-    let mut ok = true;
-    for i in 0..n {
-        let (x, y) = (b[i], b[i + 1]);
-        for j in 0..nd {
-            let k = i * nd + j;
-            let tau = p.alpha[k] * x + p.beta[k] * y + p.g[k];
-            let r = &mut slack[3 * k..3 * k + 3];
-            r[UPPER] = p.tau_max[j] - tau;
-            r[LOWER] = tau - p.tau_min[j];
-            r[VELOCITY] = if p.kv[k] != 0.0 { p.vmax2[j] - p.kv[k] * (x + y) } else { 1.0 };
-            ok &= r.iter().all(|s| *s > 0.0);
+    /// Solves `(∇²T + Σ (λ/s) a aᵀ) Δb = rhs` into `db` (0 at the fixed
+    /// ends); false if the system is singular.
+    fn solve_into_db(&mut self, n: usize) -> bool {
+        let at = &self.at;
+        if !tridiagonal::solve_spd(&at.diag[1..n], &at.off[1..n - 1], &self.rhs, &mut self.dir, &mut self.solve_scratch) {
+            return false;
         }
+        self.db[0] = 0.0;
+        self.db[n] = 0.0;
+        self.db[1..n].copy_from_slice(&self.dir);
+        true
     }
-    ok
+
+    /// The affine step (complementarity target 0) into `db`, and the
+    /// complementarity Σ (s + α_p Δs)(λ + α_d Δλ) it reaches at its step
+    /// lengths; each row's Δs Δλ goes to `target`.
+    fn predict(&mut self, n: usize) -> Option<f64> {
+        for k in 1..n {
+            self.rhs[k - 1] = -self.at.grad0[k];
+        }
+        if !self.solve_into_db(n) {
+            return None;
+        }
+        let (at, rows, db) = (&self.at, &self.rows, &self.db);
+        let mut worst_p = worst_ratio(at, db, n);
+        let mut worst_d = 0.0f64;
+        // Σ s Δλ, Σ λ Δs, Σ Δs Δλ for the complementarity of the step.
+        let (mut s_dl, mut l_ds, mut ds_dl) = (0.0, 0.0, 0.0);
+        for i in 0..n {
+            let (dx, dy) = (db[i], db[i + 1]);
+            for r in rows.of(i) {
+                let ds = -(rows.ax[r] * dx + rows.ay[r] * dy);
+                let (l, is) = (at.lam[r], at.inv_slack[r]);
+                // Δλ = −λ − (λ/s) Δs, so −Δλ/λ = 1 + Δs/s.
+                let ratio_d = 1.0 + is * ds;
+                let dl = -l * ratio_d;
+                worst_p = worst_p.max(-ds * is);
+                worst_d = worst_d.max(ratio_d);
+                s_dl += at.slack[r] * dl;
+                l_ds += l * ds;
+                ds_dl += ds * dl;
+                self.target[r] = ds * dl;
+            }
+        }
+        let (ap, ad) = (cut(worst_p), cut(worst_d));
+        Some(at.complementarity + ad * s_dl + ap * l_ds + ap * ad * ds_dl)
+    }
+
+    /// The corrector with targets `σμ − Δs_aff Δλ_aff` (`target` holds the
+    /// products on entry, the targets after): `db`, each row's Δλ in `dl`,
+    /// and the step lengths.
+    fn correct(&mut self, n: usize, sigma_mu: f64) -> Option<(f64, f64)> {
+        for k in 1..n {
+            self.rhs[k - 1] = -self.at.grad0[k];
+        }
+        // −Σ a t/s, gathered over b's full index in db's storage.
+        self.db.fill(0.0);
+        for i in 0..n {
+            let (mut cx, mut cy) = (0.0, 0.0);
+            for r in self.rows.of(i) {
+                let t = sigma_mu - self.target[r];
+                self.target[r] = t;
+                let c = t * self.at.inv_slack[r];
+                cx += self.rows.ax[r] * c;
+                cy += self.rows.ay[r] * c;
+            }
+            self.db[i] += cx;
+            self.db[i + 1] += cy;
+        }
+        for k in 1..n {
+            self.rhs[k - 1] -= self.db[k];
+        }
+        if !self.solve_into_db(n) {
+            return None;
+        }
+        let (at, rows, db) = (&self.at, &self.rows, &self.db);
+        let mut worst_p = worst_ratio(at, db, n);
+        let (mut worst_num, mut worst_den) = (0.0f64, 1.0f64);
+        for i in 0..n {
+            let (dx, dy) = (db[i], db[i + 1]);
+            for r in rows.of(i) {
+                let ds = -(rows.ax[r] * dx + rows.ay[r] * dy);
+                let (l, is) = (at.lam[r], at.inv_slack[r]);
+                // Δλ = t/s − λ − (λ/s) Δs.
+                let dl = self.target[r] * is - l - l * is * ds;
+                self.dl[r] = dl;
+                worst_p = worst_p.max(-ds * is);
+                // The largest −Δλ/λ as a fraction (num/den), without a division per row.
+                if -dl * worst_den > worst_num * l {
+                    (worst_num, worst_den) = (-dl, l);
+                }
+            }
+        }
+        Some((cut(worst_p), cut(worst_num / worst_den)))
+    }
 }
 
-/// T(b) with its gradient and Hessian over the free variables.
+/// The largest −Δb_k/b_k over the free b (their positivity).
+fn worst_ratio(at: &Iterate, db: &[f64], n: usize) -> f64 {
+    (1..n).map(|k| -db[k] / at.b[k]).fold(0.0, f64::max)
+}
+
+/// The step length for the largest relative decrease `worst`: 1 if the full
+/// step keeps positivity, else [`TO_BOUNDARY`] of the distance to it.
+fn cut(worst: f64) -> f64 {
+    if worst < 1.0 { 1.0 } else { TO_BOUNDARY / worst }
+}
+
+/// T(b) = Σ 2Δs/(√b_i + √b_{i+1}) with its gradient and Hessian, indexed by
+/// b's index (the entries of the fixed ends are left 0).
 fn time_derivatives(p: &BarrierProblem, b: &[f64], grad: &mut [f64], diag: &mut [f64], off: &mut [f64]) -> f64 {
     let n = p.n;
     let ds = p.ds;
@@ -170,159 +368,56 @@ fn time_derivatives(p: &BarrierProblem, b: &[f64], grad: &mut [f64], diag: &mut 
         let (is2, is3) = (ds / (s * s), ds / (s * s * s));
         let (fx, fy) = (i >= 1, i + 1 < n);
         if fx {
-            grad[i - 1] -= is2 / rx;
-            diag[i - 1] += is3 / x + 0.5 * is2 / (x * rx);
+            grad[i] -= is2 / rx;
+            diag[i] += is3 / x + 0.5 * is2 / (x * rx);
         }
         if fy {
-            grad[i] -= is2 / ry;
-            diag[i] += is3 / y + 0.5 * is2 / (y * ry);
+            grad[i + 1] -= is2 / ry;
+            diag[i + 1] += is3 / y + 0.5 * is2 / (y * ry);
         }
         if fx && fy {
-            off[i - 1] += is3 / (rx * ry);
+            off[i] += is3 / (rx * ry);
         }
     }
     t
 }
 
-/// Adds the rows to `(diag, off)` (Σ (λ/s) a aᵀ) and writes the residual
-/// ∇f0 + Σ λ a into `resid`.
-fn assemble(p: &BarrierProblem, lam: &[f64], slack: &[f64], grad0: &[f64], resid: &mut [f64], diag: &mut [f64], off: &mut [f64]) {
-    let n = p.n;
-    let nd = p.ndof;
-    resid.copy_from_slice(grad0);
-    for i in 0..n {
-        let (fx, fy) = (i >= 1, i + 1 < n);
-        let (mut gx, mut gy, mut hxx, mut hxy, mut hyy) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for j in 0..nd {
-            let k = i * nd + j;
-            for kind in [UPPER, LOWER, VELOCITY] {
-                let l = lam[3 * k + kind];
-                if l == 0.0 {
-                    continue;
-                }
-                let (ax, ay) = row_gradient(p, k, kind);
-                let h = l / slack[3 * k + kind];
-                gx += l * ax;
-                gy += l * ay;
-                hxx += h * ax * ax;
-                hxy += h * ax * ay;
-                hyy += h * ay * ay;
-            }
-        }
-        if fx {
-            resid[i - 1] += gx;
-            diag[i - 1] += hxx;
-        }
-        if fy {
-            resid[i] += gy;
-            diag[i] += hyy;
-        }
-        if fx && fy {
-            off[i - 1] += hxy;
-        }
-    }
-}
-
-/// The certified gap Σ λ s + ε + round-off at an iterate with duration
-/// `t` and residual `resid` (∞ if the box bounds give no certificate).
-fn certified_gap(p: &BarrierProblem, b: &[f64], lam: &[f64], slack: &[f64], resid: &[f64], upper: &[f64], t: f64) -> f64 {
-    let complementarity: f64 = lam.iter().zip(slack).map(|(l, s)| l * s).sum();
-    let mut eps = 0.0;
-    for (k, r) in resid.iter().enumerate() {
-        let (bi, ub) = (b[k + 1], upper[k + 1]);
-        eps += if *r >= 0.0 { r * bi } else { -r * (ub - bi).max(0.0) };
-    }
-    let gap = complementarity + eps + 4.0 * p.n as f64 * f64::EPSILON * t;
-    if gap.is_finite() { gap } else { f64::INFINITY }
-}
-
-/// The free-variable change of segment i's (b_i, b_{i+1}).
-#[inline]
-fn pair(dir: &[f64], i: usize, n: usize) -> (f64, f64) {
-    (if i >= 1 { dir[i - 1] } else { 0.0 }, if i + 1 < n { dir[i] } else { 0.0 })
-}
-
-/// Slack change Δs_k = −a_kᵀ Δb of row `kind` of (segment, joint) k.
-#[inline]
-fn slack_change(p: &BarrierProblem, k: usize, kind: usize, dx: f64, dy: f64) -> f64 {
-    let (ax, ay) = row_gradient(p, k, kind);
-    -(ax * dx + ay * dy)
-}
-
-/// The largest primal step ≤ 1 along `dir` keeping b_i > 0 and every slack
-/// positive, and the largest dual step keeping λ > 0 for the duals changed by
-/// `target` (see the module docs), each times [`TO_BOUNDARY`] when it binds.
-fn step_lengths(p: &BarrierProblem, b: &[f64], lam: &[f64], slack: &[f64], dir: &[f64], target: impl Fn(usize, usize, f64, f64) -> f64) -> (f64, f64) {
-    let n = p.n;
-    let nd = p.ndof;
-    let (mut ap, mut ad) = (f64::INFINITY, f64::INFINITY);
-    for (bk, dk) in b[1..n].iter().zip(dir) {
-        if *dk < 0.0 {
-            ap = ap.min(bk / -dk);
-        }
-    }
-    for i in 0..n {
-        let (dx, dy) = pair(dir, i, n);
-        for j in 0..nd {
-            let k = i * nd + j;
-            for kind in [UPPER, LOWER, VELOCITY] {
-                let r = 3 * k + kind;
-                if !row_active(p, k, kind) {
-                    continue;
-                }
-                let dsk = slack_change(p, k, kind, dx, dy);
-                if dsk < 0.0 {
-                    ap = ap.min(slack[r] / -dsk);
-                }
-                let dl = target(k, kind, dsk, slack[r]) / slack[r] - lam[r] - lam[r] / slack[r] * dsk;
-                if dl < 0.0 {
-                    ad = ad.min(lam[r] / -dl);
-                }
-            }
-        }
-    }
-    let cut = |a: f64| if a > 1.0 { 1.0 } else { TO_BOUNDARY * a };
-    (cut(ap), cut(ad))
+/// The optimum reached: (T(b), certified lower bound, steps).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DualOptimum {
+    /// T(b) at the last iterate (feasible).
+    pub duration: f64,
+    /// Its certified lower bound on T*.
+    pub lower_bound: f64,
+    /// Predictor–corrector steps taken.
+    pub iterations: usize,
 }
 
 /// From the barrier solution `b0` at weights `w` toward the optimum, until the
 /// certified gap is at most `relative_gap` of the duration. `upper`: the
 /// feasible set's bounds on every b_i. `None` if there is no certificate
-/// (viscous friction, unbounded b_i), a system is singular, or the steps stop
-/// shrinking the gap before the target (the caller then falls back to the
+/// (viscous friction, unbounded b_i), a system is singular, or the target is
+/// not met in [`MAX_ITERATIONS`] steps (the caller then falls back to the
 /// barrier continuation).
 pub fn to_optimum(p: &BarrierProblem, b0: &[f64], w: Weights, upper: &[f64], relative_gap: f64, s: &mut DualScratch) -> Option<DualOptimum> {
     let n = p.n;
-    let nd = p.ndof;
     if p.viscous || n < 2 || b0.len() != n + 1 || upper.len() != n + 1 {
         return None;
     }
-    let rows = 3 * n * nd;
-    s.resize(n, rows);
-    s.b.copy_from_slice(b0);
-    if !slacks(p, &s.b, &mut s.slack) {
+    s.rows.build(p, w);
+    let rows = s.rows.len();
+    if rows == 0 {
         return None;
     }
-    // The barrier's duals: λ_k = w_k / s_k (0 for rows that constrain nothing).
-    let mut active = 0usize;
-    for k in 0..n * nd {
-        for kind in [UPPER, LOWER, VELOCITY] {
-            let r = 3 * k + kind;
-            s.lam[r] = if row_active(p, k, kind) {
-                active += 1;
-                (if kind == VELOCITY { w.vel } else { w.tau }) / s.slack[r]
-            } else {
-                0.0
-            };
-        }
-    }
-    if active == 0 {
+    s.resize(n);
+    s.at.b.copy_from_slice(b0);
+    // The barrier's duals: λ = w/s, a point near the central path.
+    let weight = &s.rows.w;
+    if !s.at.evaluate(p, &s.rows, upper, |r, sr| weight[r] / sr) {
         return None;
     }
-    let mut t = time_derivatives(p, &s.b, &mut s.grad0, &mut s.diag, &mut s.off);
-    assemble(p, &s.lam, &s.slack, &s.grad0, &mut s.resid, &mut s.diag, &mut s.off);
-    let mut gap = certified_gap(p, &s.b, &s.lam, &s.slack, &s.resid, upper, t);
     for iterations in 0..=MAX_ITERATIONS {
+        let (t, gap) = (s.at.duration, s.at.gap);
         if !gap.is_finite() {
             return None;
         }
@@ -332,113 +427,22 @@ pub fn to_optimum(p: &BarrierProblem, b0: &[f64], w: Weights, upper: &[f64], rel
         if iterations == MAX_ITERATIONS {
             return None;
         }
-        let mu = s.lam.iter().zip(&s.slack).map(|(l, s)| l * s).sum::<f64>() / active as f64;
-        // Predictor: the affine step (target 0).
-        for (r, g) in s.rhs.iter_mut().zip(&s.grad0) {
-            *r = -g;
-        }
-        if !tridiagonal::solve_spd(&s.diag, &s.off, &s.rhs, &mut s.dir_aff, &mut s.solve_scratch) {
-            return None;
-        }
-        let (ap, ad) = step_lengths(p, &s.b, &s.lam, &s.slack, &s.dir_aff, |_, _, _, _| 0.0);
-        let mut mu_aff = 0.0;
-        for i in 0..n {
-            let (dx, dy) = pair(&s.dir_aff, i, n);
-            for j in 0..nd {
-                let k = i * nd + j;
-                for kind in [UPPER, LOWER, VELOCITY] {
-                    let r = 3 * k + kind;
-                    if s.lam[r] == 0.0 {
-                        continue;
-                    }
-                    let dsk = slack_change(p, k, kind, dx, dy);
-                    let dl = -s.lam[r] - s.lam[r] / s.slack[r] * dsk;
-                    mu_aff += (s.slack[r] + ap * dsk) * (s.lam[r] + ad * dl);
-                }
-            }
-        }
-        let sigma = (mu_aff / active as f64 / mu).clamp(0.0, 1.0).powi(3);
-        // Corrector: target σμ − Δs_aff Δλ_aff.
-        let (lam, slack, dir_aff) = (&s.lam, &s.slack, &s.dir_aff);
-        let target = |k: usize, kind: usize, _ds: f64, sk: f64| {
-            let r = 3 * k + kind;
-            let i = k / nd;
-            let (dx, dy) = pair(dir_aff, i, n);
-            let ds_aff = slack_change(p, k, kind, dx, dy);
-            let dl_aff = -lam[r] - lam[r] / sk * ds_aff;
-            sigma * mu - ds_aff * dl_aff
-        };
-        for (r, g) in s.rhs.iter_mut().zip(&s.grad0) {
-            *r = -g;
-        }
-        for i in 0..n {
-            let (fx, fy) = (i >= 1, i + 1 < n);
-            let (mut rx, mut ry) = (0.0, 0.0);
-            for j in 0..nd {
-                let k = i * nd + j;
-                for kind in [UPPER, LOWER, VELOCITY] {
-                    let r = 3 * k + kind;
-                    if lam[r] == 0.0 {
-                        continue;
-                    }
-                    let (ax, ay) = row_gradient(p, k, kind);
-                    let c = target(k, kind, 0.0, slack[r]) / slack[r];
-                    rx += ax * c;
-                    ry += ay * c;
-                }
-            }
-            if fx {
-                s.rhs[i - 1] -= rx;
-            }
-            if fy {
-                s.rhs[i] -= ry;
-            }
-        }
-        if !tridiagonal::solve_spd(&s.diag, &s.off, &s.rhs, &mut s.dir, &mut s.solve_scratch) {
-            return None;
-        }
-        let (mut ap, mut ad) = step_lengths(p, &s.b, lam, slack, &s.dir, |k, kind, ds, sk| if lam[3 * k + kind] == 0.0 { 0.0 } else { target(k, kind, ds, sk) });
-        // The full step (fraction to the boundary); halved only where round-off
-        // leaves it infeasible or without a finite certificate.
+        let mu = s.at.complementarity / rows as f64;
+        let predicted = s.predict(n)?;
+        let sigma = (predicted / rows as f64 / mu).clamp(0.0, 1.0).powi(3);
+        let (mut ap, mut ad) = s.correct(n, sigma * mu)?;
+        // The full step; halved only where round-off leaves it infeasible
+        // or without a finite certificate.
         let mut accepted = false;
         for _ in 0..MAX_HALVINGS {
             for k in 0..=n {
-                s.t_b[k] = s.b[k];
+                s.trial.b[k] = s.at.b[k] + ap * s.db[k];
             }
-            for (k, d) in s.dir.iter().enumerate() {
-                s.t_b[k + 1] += ap * d;
-            }
-            if slacks(p, &s.t_b, &mut s.t_slack) {
-                for i in 0..n {
-                    let (dx, dy) = pair(&s.dir, i, n);
-                    for j in 0..nd {
-                        let k = i * nd + j;
-                        for kind in [UPPER, LOWER, VELOCITY] {
-                            let r = 3 * k + kind;
-                            s.t_lam[r] = if s.lam[r] == 0.0 {
-                                0.0
-                            } else {
-                                let dsk = slack_change(p, k, kind, dx, dy);
-                                let dl = target(k, kind, dsk, slack[r]) / slack[r] - lam[r] - lam[r] / slack[r] * dsk;
-                                (lam[r] + ad * dl).max(f64::MIN_POSITIVE)
-                            };
-                        }
-                    }
-                }
-                let t_new = time_derivatives(p, &s.t_b, &mut s.t_grad0, &mut s.t_diag, &mut s.t_off);
-                assemble(p, &s.t_lam, &s.t_slack, &s.t_grad0, &mut s.resid, &mut s.t_diag, &mut s.t_off);
-                let gap_new = certified_gap(p, &s.t_b, &s.t_lam, &s.t_slack, &s.resid, upper, t_new);
-                if gap_new.is_finite() && t_new.is_finite() {
-                    std::mem::swap(&mut s.b, &mut s.t_b);
-                    std::mem::swap(&mut s.lam, &mut s.t_lam);
-                    std::mem::swap(&mut s.slack, &mut s.t_slack);
-                    std::mem::swap(&mut s.grad0, &mut s.t_grad0);
-                    std::mem::swap(&mut s.diag, &mut s.t_diag);
-                    std::mem::swap(&mut s.off, &mut s.t_off);
-                    (t, gap) = (t_new, gap_new);
-                    accepted = true;
-                    break;
-                }
+            let (lam, dl) = (&s.at.lam, &s.dl);
+            if s.trial.evaluate(p, &s.rows, upper, |r, _| (lam[r] + ad * dl[r]).max(f64::MIN_POSITIVE)) && s.trial.gap.is_finite() {
+                std::mem::swap(&mut s.at, &mut s.trial);
+                accepted = true;
+                break;
             }
             ap *= 0.5;
             ad *= 0.5;
