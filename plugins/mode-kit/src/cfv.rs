@@ -172,6 +172,19 @@ impl Cfv {
                 fill[f] += 1;
             });
         }
+        // Each cell's centres nearest its middle first: a `contains` query
+        // (any centre within r0) then stops after a few for most points.
+        for z in 0..dims[2] {
+            for y in 0..dims[1] {
+                for x in 0..dims[0] {
+                    let f = self.flat([x, y, z]);
+                    let mid = [x, y, z].map(|i| i as f64 + 0.5);
+                    let mid = [0, 1, 2].map(|k| lo[k] + mid[k] * cell);
+                    let d2 = |c: &[f64; 3]| (0..3).map(|k| (c[k] - mid[k]).powi(2)).sum::<f64>();
+                    binned[counts[f] as usize..counts[f + 1] as usize].sort_unstable_by(|a, b| d2(a).total_cmp(&d2(b)));
+                }
+            }
+        }
         self.starts = counts;
         self.binned = binned;
         self.indexed = self.centres.len();
@@ -255,9 +268,12 @@ impl Cfv {
     }
 
     /// Distance from `x` to the nearest sphere centre, `None` for an empty
-    /// CFV. Reads the 3×3×3 cells around `x` (every centre within one cell
-    /// edge of `x` is binned there) and falls back to all centres when none
-    /// is that near: for depths of violations, not for the hot path.
+    /// CFV. Inside the CFV (the common case: every sample of a valid
+    /// motion) only `x`'s own cell is read: a centre within r0 of `x` has
+    /// `x` in its bounding box, so it is binned there, and any centre that
+    /// is not lies farther than r0. Otherwise the 3×3×3 cells around `x`
+    /// (every centre within one cell edge of `x` is binned there), and all
+    /// centres when none is that near (depths of violations).
     pub fn nearest_centre_distance(&self, x: &Point3<f64>) -> Option<f64> {
         let d = |c: &[f64; 3]| ((x.x - c[0]).powi(2) + (x.y - c[1]).powi(2) + (x.z - c[2]).powi(2)).sqrt();
         let mut best = self.centres[self.indexed..].iter().map(|c| d(&[c.x, c.y, c.z])).fold(f64::INFINITY, f64::min);
@@ -265,6 +281,15 @@ impl Cfv {
         let inside = self.indexed > 0 && (0..3).all(|k| u[k] >= 0.0 && u[k] < self.dims[k] as f64);
         if inside {
             let i = [0, 1, 2].map(|k| u[k] as usize);
+            let own = self.flat(i);
+            let within = |d2: f64| d2 <= self.r0 * self.r0;
+            let own_best = self.binned[self.starts[own] as usize..self.starts[own + 1] as usize]
+                .iter()
+                .map(|c| (x.x - c[0]).powi(2) + (x.y - c[1]).powi(2) + (x.z - c[2]).powi(2))
+                .fold(f64::INFINITY, f64::min);
+            if within(own_best) {
+                return Some(best.min(own_best.sqrt()));
+            }
             for z in i[2].saturating_sub(1)..=(i[2] + 1).min(self.dims[2] - 1) {
                 for y in i[1].saturating_sub(1)..=(i[1] + 1).min(self.dims[1] - 1) {
                     for xi in i[0].saturating_sub(1)..=(i[0] + 1).min(self.dims[0] - 1) {
@@ -349,6 +374,18 @@ mod tests {
             let m = swept.ball_margin(&x, 0.005).expect("non-empty");
             assert_eq!(m >= 0.0, swept.contains_ball(&x, 0.005), "margin sign is containment at {x:?}");
         }
+        // Points near a centre (up to 1.5 r0 off): inside the CFV the
+        // answer comes from the point's own cell alone.
+        let mut inside = 0;
+        for k in 0..3000 {
+            let c = centres[k % centres.len()];
+            let x = c + nalgebra::Vector3::new(lcg(&mut seed) - 0.5, lcg(&mut seed) - 0.5, lcg(&mut seed) - 0.5) * 0.06;
+            let brute = centres.iter().map(|c| (c - x).norm()).fold(f64::INFINITY, f64::min);
+            let got = swept.nearest_centre_distance(&x).expect("non-empty");
+            assert!((got - brute).abs() < 1e-12, "near a centre at {x:?}: {got} vs {brute}");
+            inside += usize::from(swept.contains(&x));
+        }
+        assert!(inside > 300 && inside < 2700, "{inside} of 3000 near points inside: both branches exercised");
     }
 
     #[test]

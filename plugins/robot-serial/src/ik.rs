@@ -128,32 +128,44 @@ pub fn pose_error(target: &Isometry3<f64>, current: &Isometry3<f64>) -> Vector6<
 }
 
 /// Every copy `q + 2πk` (revolute joints, |k| ≤ 2) of each joint inside its
-/// range, as a cartesian product; `Err((joint, value))` if some joint has none.
+/// range, as a cartesian product (the first joint most significant);
+/// `Err((joint, value))` if some joint has none.
 pub fn range_variants(chain: &Chain, q: &[f64]) -> Result<Vec<Vec<f64>>, (usize, f64)> {
+    const COPIES: usize = 5;
     let tau = std::f64::consts::TAU;
-    let mut sets: Vec<Vec<f64>> = vec![Vec::new()];
+    // The copies of each joint in fixed arrays: the product is then built
+    // once, without a vector per joint and per partial set.
+    let mut cands: Vec<([f64; COPIES], usize)> = Vec::with_capacity(q.len());
+    let mut total = 1usize;
     for (j, (&v, l)) in q.iter().zip(chain.limits.joints()).enumerate() {
         let revolute = chain.elements[j].kind == crate::chain::JointKind::Revolute;
-        let cands: Vec<f64> = if revolute {
-            (-2..=2).map(|k| v + tau * f64::from(k)).filter(|c| l.contains_position(*c)).collect()
+        let (mut c, mut len) = ([0.0; COPIES], 0);
+        if revolute {
+            for k in -2..=2 {
+                let x = v + tau * f64::from(k);
+                if l.contains_position(x) {
+                    c[len] = x;
+                    len += 1;
+                }
+            }
         } else if l.contains_position(v) {
-            vec![v]
-        } else {
-            vec![]
-        };
-        if cands.is_empty() {
+            (c[0], len) = (v, 1);
+        }
+        if len == 0 {
             return Err((j, v));
         }
-        sets = sets
-            .into_iter()
-            .flat_map(|s| {
-                cands.iter().map(move |c| {
-                    let mut s2 = s.clone();
-                    s2.push(*c);
-                    s2
-                })
-            })
-            .collect();
+        total = total.saturating_mul(len);
+        cands.push((c, len));
+    }
+    let mut sets = Vec::with_capacity(total);
+    for index in 0..total {
+        let mut rest = index;
+        let mut s = vec![0.0; cands.len()];
+        for (j, (c, len)) in cands.iter().enumerate().rev() {
+            s[j] = c[rest % len];
+            rest /= len;
+        }
+        sets.push(s);
     }
     Ok(sets)
 }

@@ -227,3 +227,30 @@ fn sampled_workspace_fan_covers_6_and_7_axis_arms() {
         assert_eq!((fan.angle_min, fan.angle_max), (robot.limits().joints()[0].position_min, robot.limits().joints()[0].position_max));
     }
 }
+
+#[test]
+fn range_variants_are_the_nested_product_of_every_joints_copies() {
+    // The reference: for each joint, every q + 2πk (|k| ≤ 2) within its
+    // range, appended to every partial set in turn (first joint most
+    // significant). Joint ranges widened past 2π so joints have 2–3 copies.
+    let r = scorbot();
+    let mut chain = r.chain().clone();
+    let wide: Vec<_> = chain.limits.joints().iter().enumerate().map(|(j, l)| rpar_sdk::JointLimit { position_min: -3.5 - j as f64, position_max: 3.5 + j as f64, ..*l }).collect();
+    chain.limits = rpar_sdk::Limits::new(wide).expect("limits");
+    let mut g = rng(11);
+    for _ in 0..200 {
+        let q: Vec<f64> = (0..chain.dof()).map(|_| g.random_range(-3.0..3.0)).collect();
+        let mut expected: Vec<Vec<f64>> = vec![Vec::new()];
+        for (j, (&v, l)) in q.iter().zip(chain.limits.joints()).enumerate() {
+            let copies: Vec<f64> = (-2..=2).map(|k| v + std::f64::consts::TAU * f64::from(k)).filter(|c| l.contains_position(*c)).collect();
+            assert!(!copies.is_empty(), "joint {j}");
+            expected = expected.into_iter().flat_map(|s| copies.iter().map(move |c| [s.clone(), vec![*c]].concat())).collect();
+        }
+        assert_eq!(rpar_robot_serial::ik::range_variants(&chain, &q).expect("in range"), expected);
+    }
+    // A joint with no copy in range names itself.
+    let mut q = vec![0.0; chain.dof()];
+    chain.limits = rpar_sdk::Limits::new(chain.limits.joints().iter().enumerate().map(|(j, l)| if j == 2 { rpar_sdk::JointLimit { position_min: 0.5, position_max: 0.6, ..*l } } else { *l }).collect()).expect("limits");
+    q[2] = 0.0;
+    assert_eq!(rpar_robot_serial::ik::range_variants(&chain, &q), Err((2, 0.0)));
+}
