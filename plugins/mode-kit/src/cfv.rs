@@ -233,25 +233,30 @@ impl Cfv {
 
     /// Whether some centre lies within `reach` of `x` (`reach ≤ r0`).
     fn any_within(&self, x: &Point3<f64>, reach: f64) -> bool {
+        self.centre_within(x, reach).is_some()
+    }
+
+    /// A centre within `reach` of `x` (`reach ≤ r0`), if there is one.
+    fn centre_within(&self, x: &Point3<f64>, reach: f64) -> Option<[f64; 3]> {
         let r2 = reach * reach;
         let near = |c: &[f64; 3]| {
             let (dx, dy, dz) = (x.x - c[0], x.y - c[1], x.z - c[2]);
             dx * dx + dy * dy + dz * dz <= r2
         };
-        if self.centres[self.indexed..].iter().any(|c| near(&[c.x, c.y, c.z])) {
-            return true;
+        if let Some(c) = self.centres[self.indexed..].iter().map(|c| [c.x, c.y, c.z]).find(near) {
+            return Some(c);
         }
         let mut idx = [0usize; 3];
         for k in 0..3 {
             let u = (x[k] - self.origin[k]) / self.cell;
             // NaN-safe: a NaN coordinate is outside.
             if u.is_nan() || u < 0.0 || u >= self.dims[k] as f64 {
-                return false;
+                return None;
             }
             idx[k] = u as usize;
         }
         let f = self.flat(idx);
-        self.binned[self.starts[f] as usize..self.starts[f + 1] as usize].iter().any(near)
+        self.binned[self.starts[f] as usize..self.starts[f + 1] as usize].iter().copied().find(near)
     }
 
     /// Whether X ∈ CFV (eq. 4.1): some centre within r0.
@@ -320,8 +325,19 @@ impl Cfv {
     }
 
     /// Index of the first point outside the CFV, if any (whole-path query).
+    /// The points of one query are usually close together (a tool's
+    /// cylinder), so the sphere that held the last one is tried first.
     pub fn first_outside(&self, points: &[Point3<f64>]) -> Option<usize> {
-        points.iter().position(|p| !self.contains(p))
+        let r2 = self.r0 * self.r0;
+        let mut last: Option<[f64; 3]> = None;
+        points.iter().position(|x| {
+            let held = |c: &[f64; 3]| (x.x - c[0]).powi(2) + (x.y - c[1]).powi(2) + (x.z - c[2]).powi(2) <= r2;
+            if last.as_ref().is_some_and(held) {
+                return false;
+            }
+            last = self.centre_within(x, self.r0);
+            last.is_none()
+        })
     }
 }
 
@@ -386,6 +402,24 @@ mod tests {
             inside += usize::from(swept.contains(&x));
         }
         assert!(inside > 300 && inside < 2700, "{inside} of 3000 near points inside: both branches exercised");
+    }
+
+    #[test]
+    fn first_outside_agrees_with_brute_force_on_clustered_points() {
+        let mut seed = 4242u64;
+        let r0 = 0.03;
+        let centres: Vec<Point3<f64>> = (0..400).map(|_| Point3::new(lcg(&mut seed) * 0.5, lcg(&mut seed) * 0.5, lcg(&mut seed) * 0.2)).collect();
+        let cfv = Cfv::new(centres.clone(), r0).expect("cfv");
+        let (mut some, mut none) = (0, 0);
+        for _ in 0..2000 {
+            // A cluster of 12 points within 4 cm, as a tool's cylinder.
+            let mid = Point3::new(lcg(&mut seed) * 0.5, lcg(&mut seed) * 0.5, lcg(&mut seed) * 0.2);
+            let pts: Vec<Point3<f64>> = (0..12).map(|_| mid + nalgebra::Vector3::new(lcg(&mut seed) - 0.5, lcg(&mut seed) - 0.5, lcg(&mut seed) - 0.5) * 0.04).collect();
+            let brute = pts.iter().position(|x| !brute(&centres, r0, x));
+            assert_eq!(cfv.first_outside(&pts), brute);
+            if brute.is_some() { some += 1 } else { none += 1 }
+        }
+        assert!(some > 100 && none > 100, "{some} clusters with a point outside, {none} inside");
     }
 
     #[test]
