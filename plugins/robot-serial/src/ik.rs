@@ -74,19 +74,20 @@ impl FiveDofArm {
         let r = px.hypot(py);
         let dk = self.delta * self.k1;
         // θ₁: the wrist point lies in the arm plane, −s₁ px + c₁ py = k δ.
-        let theta1s: Vec<f64> = if r < 1e-12 && dk.abs() < 1e-12 {
-            vec![seed_theta1]
+        // θ₁ candidates: one on the base axis (the seed's), else two.
+        let theta1s: ([f64; 2], usize) = if r < 1e-12 && dk.abs() < 1e-12 {
+            ([seed_theta1, 0.0], 1)
         } else if r < dk.abs() {
             return Err(IkError::Unreachable { distance_m: dk.abs() - r });
         } else {
             let phi = py.atan2(px);
             let s = (dk / r).clamp(-1.0, 1.0).asin();
-            vec![phi - s, phi - std::f64::consts::PI + s]
+            ([phi - s, phi - std::f64::consts::PI + s], 2)
         };
         let (a2, a3) = (r2.a, r3.a);
         let mut out = Vec::with_capacity(4);
         let mut best_miss = f64::INFINITY;
-        for t1 in theta1s {
+        for &t1 in &theta1s.0[..theta1s.1] {
             let (s1, c1) = t1.sin_cos();
             let x = px * c1 + py * s1 - r1.a;
             let y = (o4.z - r1.d) * r1.alpha.sin();
@@ -100,7 +101,8 @@ impl FiveDofArm {
             }
             let d = d.clamp(-1.0, 1.0);
             let t3a = d.acos();
-            for t3 in if t3a.abs() < 1e-15 { vec![t3a] } else { vec![t3a, -t3a] } {
+            let elbows = if t3a.abs() < 1e-15 { 1 } else { 2 };
+            for t3 in [t3a, -t3a].into_iter().take(elbows) {
                 let (s3, c3) = t3.sin_cos();
                 let t2 = y.atan2(x) - (a3 * s3).atan2(a2 + a3 * c3);
                 let t03 = dh_transform(&r1, t1) * dh_transform(&r2, t2) * dh_transform(&r3, t3);
@@ -214,7 +216,8 @@ pub(crate) fn sort_dedupe(mut sols: Vec<Vec<f64>>, seed: &[f64]) -> Vec<JointVec
 
 /// Closed-form IK of a [`FiveDofArm`] chain for `T_B_E`.
 pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, target: &Isometry3<f64>, seed: &[f64]) -> Result<Vec<JointVector>, IkError> {
-    let offsets: Vec<f64> = chain.elements.iter().map(|e| e.offset).collect();
+    // The arm chain has the five joints of the D-H table.
+    let offsets: [f64; 5] = std::array::from_fn(|i| chain.elements.get(i).map_or(0.0, |e| e.offset));
     // W = T_0_4 · Rz(θ₅) = base⁻¹ · T_B_E · tool⁻¹ · flange⁻¹.
     let w = chain.base.inverse() * target * chain.tool.inverse() * chain.flange.inverse();
     let thetas = arm.solve_theta(&w, seed[0] + offsets[0])?;
