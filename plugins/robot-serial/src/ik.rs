@@ -7,7 +7,8 @@ use rpar_sdk::{IkError, JointVector};
 
 use crate::chain::Chain;
 use crate::dh::DhRow;
-use crate::kinematics::{end_effector, jacobian};
+use crate::kinematics::{FkTable, end_effector, jacobian};
+use crate::tf::Tf;
 
 /// Residual accepted as an exact solution: position (m) and orientation (rad).
 pub const IK_TOLERANCE: f64 = 1e-10;
@@ -174,7 +175,14 @@ pub fn range_variants(chain: &Chain, q: &[f64]) -> Result<Vec<Vec<f64>>, (usize,
 
 /// A few Gauss–Newton steps polishing `q` towards `target`; returns the final residual.
 pub fn polish(chain: &Chain, target: &Isometry3<f64>, q: &mut [f64], steps: usize) -> (f64, f64) {
-    let mut res = residual(chain, target, q);
+    polish_with(&FkTable::new(chain), chain, target, q, steps)
+}
+
+/// [`polish`] with the chain's [`FkTable`] (shared by the candidates of one IK call).
+fn polish_with(table: &FkTable, chain: &Chain, target: &Isometry3<f64>, q: &mut [f64], steps: usize) -> (f64, f64) {
+    let target_tf = Tf::from_iso(target);
+    let residual = |q: &[f64]| target_tf.distance(&table.end_effector(chain, q));
+    let mut res = residual(q);
     for _ in 0..steps {
         if res.0 < 1e-13 && res.1 < 1e-13 {
             break;
@@ -186,7 +194,7 @@ pub fn polish(chain: &Chain, target: &Isometry3<f64>, q: &mut [f64], steps: usiz
         let Some(ch) = a.cholesky() else { break };
         let dq = &jt * ch.solve(&DVector::from_column_slice(e.as_slice()));
         let mut trial: Vec<f64> = q.iter().zip(dq.iter()).map(|(a, b)| a + b).collect();
-        let r2 = residual(chain, target, &trial);
+        let r2 = residual(&trial);
         if r2.0 + r2.1 < res.0 + res.1 {
             q.swap_with_slice(&mut trial);
             res = r2;
@@ -199,7 +207,7 @@ pub fn polish(chain: &Chain, target: &Isometry3<f64>, q: &mut [f64], steps: usiz
 
 /// `(position error m, orientation error rad)` of `q` against `target`.
 pub fn residual(chain: &Chain, target: &Isometry3<f64>, q: &[f64]) -> (f64, f64) {
-    crate::tf::Tf::from_iso(target).distance(&crate::kinematics::end_effector_tf(chain, q))
+    Tf::from_iso(target).distance(&crate::kinematics::end_effector_tf(chain, q))
 }
 
 pub(crate) fn sort_dedupe(mut sols: Vec<Vec<f64>>, seed: &[f64]) -> Vec<JointVector> {
@@ -225,9 +233,10 @@ pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, target: &Isometry3<f64>, 
     let mut sols = Vec::new();
     let mut worst_miss = f64::INFINITY;
     let mut limit_violation = None;
+    let table = FkTable::new(chain);
     for th in thetas {
         let mut q: Vec<f64> = th.iter().zip(&offsets).map(|(t, o)| t - o).collect();
-        let (ep, er) = polish(chain, target, &mut q, 3);
+        let (ep, er) = polish_with(&table, chain, target, &mut q, 3);
         if !(ep < IK_TOLERANCE && er < IK_TOLERANCE) {
             worst_miss = worst_miss.min(ep + er * lever.max(1e-3));
             continue;

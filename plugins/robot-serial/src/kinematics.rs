@@ -65,6 +65,37 @@ pub fn motion_tf(e: &Element, q: f64) -> Tf {
     }
 }
 
+/// The chain's fixed transforms as [`Tf`]s, for many end-effector poses of
+/// one chain (the IK's residual checks of its candidates): each quaternion
+/// is converted once, not at every call. The same operations in the same
+/// order as [`end_effector_tf`], so the same result to the bit.
+#[derive(Clone, Debug)]
+pub struct FkTable {
+    base: Tf,
+    origins: Vec<Tf>,
+    end: Tf,
+}
+
+impl FkTable {
+    /// The table of `chain`.
+    pub fn new(chain: &Chain) -> Self {
+        Self {
+            base: Tf::from_iso(&chain.base),
+            origins: chain.elements.iter().map(|e| Tf::from_iso(&e.origin)).collect(),
+            end: Tf::from_iso(&(chain.flange * chain.tool)),
+        }
+    }
+
+    /// `T_B_E` of `chain` (the chain the table was made from) at `q`.
+    pub fn end_effector(&self, chain: &Chain, q: &[f64]) -> Tf {
+        let mut t = self.base;
+        for ((e, origin), &qi) in chain.elements.iter().zip(&self.origins).zip(q) {
+            t = t.mul(origin).mul(&motion_tf(e, qi));
+        }
+        t.mul(&self.end)
+    }
+}
+
 /// `T_B_E` on plain arrays (the IK's inner loop).
 pub fn end_effector_tf(chain: &Chain, q: &[f64]) -> Tf {
     let mut t = Tf::from_iso(&chain.base);

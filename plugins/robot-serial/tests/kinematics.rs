@@ -254,3 +254,15 @@ fn range_variants_are_the_nested_product_of_every_joints_copies() {
     q[2] = 0.0;
     assert_eq!(rpar_robot_serial::ik::range_variants(&chain, &q), Err((2, 0.0)));
 }
+
+#[test]
+fn the_fk_table_gives_the_end_effector_pose_to_the_bit() {
+    use rpar_robot_serial::kinematics::{FkTable, end_effector_tf};
+    let r = scorbot();
+    let table = FkTable::new(r.chain());
+    let mut g = rng(17);
+    for _ in 0..500 {
+        let q = random_q(&r, &mut g);
+        assert_eq!(table.end_effector(r.chain(), &q), end_effector_tf(r.chain(), &q));
+    }
+}
