@@ -288,6 +288,31 @@ mod tests {
     }
 
     #[test]
+    fn the_shadow_is_the_x_range_of_the_vertices() {
+        let mut seed = 99u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let (mut some, mut none) = (0, 0);
+        for _ in 0..3000 {
+            let mut p = vec![HalfPlane::new(1.0, 0.0, 3.0), HalfPlane::new(-1.0, 0.0, 3.0), HalfPlane::new(0.0, 1.0, 3.0), HalfPlane::new(0.0, -1.0, 3.0)];
+            for _ in 0..(4 + (rnd().abs() * 36.0) as usize) {
+                p.push(HalfPlane::new(rnd(), rnd(), rnd() + 0.4));
+            }
+            match (project_x(&p), brute([1.0, 0.0], &p), brute([-1.0, 0.0], &p)) {
+                (Some(iv), Some(hi), Some(lo)) => {
+                    assert!((iv.hi - hi).abs() < 1e-9 && (iv.lo + lo).abs() < 1e-9, "{iv:?} vs [{}, {hi}]", -lo);
+                    some += 1;
+                }
+                (None, None, None) => none += 1,
+                (r, hi, lo) => panic!("mismatch {r:?} vs {lo:?} {hi:?}"),
+            }
+        }
+        assert!(some > 300 && none > 300, "{some} non-empty, {none} empty");
+    }
+
+    #[test]
     fn detects_empty_and_unbounded() {
         let empty = [HalfPlane::new(1.0, 0.0, -1.0), HalfPlane::new(-1.0, 0.0, -1.0)];
         assert_eq!(project_x(&empty), None);
