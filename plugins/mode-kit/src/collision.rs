@@ -42,6 +42,22 @@ pub struct ShapeError {
     pub reason: String,
 }
 
+/// The AABB of `shape` at `pose`. A cylinder's in closed form — the
+/// Minkowski sum of its axis segment and its disc, half-extent
+/// `h |a_k| + r √(1 − a_k²)` along world axis k for the unit axis a — where
+/// parry's goes through six support-map queries (a tenth of a re-plan's
+/// sampling). Widened by 1e-12 of its size so round-off never makes it
+/// smaller than the exact box. Every other shape: parry's.
+pub fn world_aabb(shape: &dyn Shape, pose: &Pose3) -> Aabb {
+    let Some(c) = shape.as_cylinder() else { return shape.compute_aabb(pose) };
+    let a = pose.rotation * Vec3::Y;
+    let disc = |ak: f64| (1.0 - ak * ak).max(0.0).sqrt();
+    let (h, r) = (c.half_height, c.radius);
+    let pad = 1e-12 * (h + r);
+    let half = Vec3::new(h * a.x.abs() + r * disc(a.x), h * a.y.abs() + r * disc(a.y), h * a.z.abs() + r * disc(a.z)) + Vec3::splat(pad);
+    Aabb::new(pose.translation - half, pose.translation + half)
+}
+
 /// parry aligns cylinders and capsules with y; rpar's are along z.
 fn z_to_y() -> Pose3 {
     Pose3::from_rotation(Rot3::from_rotation_x(std::f64::consts::FRAC_PI_2))
@@ -233,7 +249,7 @@ impl Collider {
             .iter()
             .map(|l| {
                 let p = frame(l.owner) * l.offset;
-                (p, l.shape.compute_aabb(&p))
+                (p, world_aabb(&*l.shape, &p))
             })
             .collect()
     }
@@ -298,6 +314,33 @@ mod tests {
 
     fn ball(link: usize, r: f64) -> LinkGeometry {
         LinkGeometry { link, offset: Isometry3::identity(), shape: LinkShape::Sphere { radius: r } }
+    }
+
+    #[test]
+    fn a_cylinders_closed_form_box_is_parrys_support_map_box() {
+        // Random poses and sizes: the closed form holds parry's box and
+        // exceeds it by no more than its 1e-12 padding plus round-off.
+        let mut seed = 31u64;
+        let mut rnd = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..2000 {
+            let cyl = Cylinder::new(0.01 + rnd(), 0.01 + 0.3 * rnd());
+            let axis = nalgebra::Vector3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5);
+            let iso = Isometry3::new(nalgebra::Vector3::new(rnd() - 0.5, rnd() - 0.5, rnd()) * 2.0, axis * 6.0);
+            let pose = convert::pose(&iso);
+            let (ours, parry) = (world_aabb(&cyl, &pose), cyl.compute_aabb(&pose));
+            let tol = 1e-11 * (1.0 + cyl.half_height + cyl.radius);
+            for k in 0..3 {
+                assert!(ours.mins[k] <= parry.mins[k] + 1e-15 && ours.maxs[k] >= parry.maxs[k] - 1e-15, "{ours:?} ⊉ {parry:?}");
+                assert!(parry.mins[k] - ours.mins[k] <= tol && ours.maxs[k] - parry.maxs[k] <= tol, "{ours:?} vs {parry:?}");
+            }
+        }
+        // Not a cylinder: parry's own box.
+        let ball = Ball::new(0.2);
+        let pose = convert::pose(&Isometry3::translation(0.1, 0.2, 0.3));
+        assert_eq!(world_aabb(&ball, &pose), ball.compute_aabb(&pose));
     }
 
     #[test]
