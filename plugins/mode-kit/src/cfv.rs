@@ -69,6 +69,12 @@ struct CfvFile {
     centres: Vec<Point3<f64>>,
 }
 
+/// |x − c|².
+#[inline]
+fn dist2(x: &Point3<f64>, c: &[f64; 3]) -> f64 {
+    (x.x - c[0]).powi(2) + (x.y - c[1]).powi(2) + (x.z - c[2]).powi(2)
+}
+
 impl Serialize for Cfv {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         CfvFile { radius: self.r0, centres: self.centres.clone() }.serialize(s)
@@ -239,10 +245,7 @@ impl Cfv {
     /// A centre within `reach` of `x` (`reach ≤ r0`), if there is one.
     fn centre_within(&self, x: &Point3<f64>, reach: f64) -> Option<[f64; 3]> {
         let r2 = reach * reach;
-        let near = |c: &[f64; 3]| {
-            let (dx, dy, dz) = (x.x - c[0], x.y - c[1], x.z - c[2]);
-            dx * dx + dy * dy + dz * dz <= r2
-        };
+        let near = |c: &[f64; 3]| dist2(x, c) <= r2;
         if let Some(c) = self.centres[self.indexed..].iter().map(|c| [c.x, c.y, c.z]).find(near) {
             return Some(c);
         }
@@ -280,19 +283,15 @@ impl Cfv {
     /// (every centre within one cell edge of `x` is binned there), and all
     /// centres when none is that near (depths of violations).
     pub fn nearest_centre_distance(&self, x: &Point3<f64>) -> Option<f64> {
-        let d = |c: &[f64; 3]| ((x.x - c[0]).powi(2) + (x.y - c[1]).powi(2) + (x.z - c[2]).powi(2)).sqrt();
+        let d = |c: &[f64; 3]| dist2(x, c).sqrt();
         let mut best = self.centres[self.indexed..].iter().map(|c| d(&[c.x, c.y, c.z])).fold(f64::INFINITY, f64::min);
         let u = [0, 1, 2].map(|k| (x[k] - self.origin[k]) / self.cell);
         let inside = self.indexed > 0 && (0..3).all(|k| u[k] >= 0.0 && u[k] < self.dims[k] as f64);
         if inside {
             let i = [0, 1, 2].map(|k| u[k] as usize);
             let own = self.flat(i);
-            let within = |d2: f64| d2 <= self.r0 * self.r0;
-            let own_best = self.binned[self.starts[own] as usize..self.starts[own + 1] as usize]
-                .iter()
-                .map(|c| (x.x - c[0]).powi(2) + (x.y - c[1]).powi(2) + (x.z - c[2]).powi(2))
-                .fold(f64::INFINITY, f64::min);
-            if within(own_best) {
+            let own_best = self.binned[self.starts[own] as usize..self.starts[own + 1] as usize].iter().map(|c| dist2(x, c)).fold(f64::INFINITY, f64::min);
+            if own_best <= self.r0 * self.r0 {
                 return Some(best.min(own_best.sqrt()));
             }
             for z in i[2].saturating_sub(1)..=(i[2] + 1).min(self.dims[2] - 1) {
@@ -331,8 +330,7 @@ impl Cfv {
         let r2 = self.r0 * self.r0;
         let mut last: Option<[f64; 3]> = None;
         points.iter().position(|x| {
-            let held = |c: &[f64; 3]| (x.x - c[0]).powi(2) + (x.y - c[1]).powi(2) + (x.z - c[2]).powi(2) <= r2;
-            if last.as_ref().is_some_and(held) {
+            if last.as_ref().is_some_and(|c| dist2(x, c) <= r2) {
                 return false;
             }
             last = self.centre_within(x, self.r0);

@@ -67,6 +67,29 @@ pub struct Weights {
     pub vel: f64,
 }
 
+/// The gradient and Hessian of one segment's time `2Δs/(√x + √y)` in
+/// (x, y) (eq. B.6–B.7), as `[gx, gy, hxx, hxy, hyy]`, with `(rx, ry)` =
+/// (√x, √y); the entries of a fixed end (`free` false) are 0.
+#[inline]
+pub(crate) fn segment_time_derivatives(ds: f64, (x, y): (f64, f64), (rx, ry): (f64, f64), (free_x, free_y): (bool, bool)) -> [f64; 5] {
+    let s = rx + ry;
+    let s2 = s * s;
+    let s3 = s2 * s;
+    let [mut gx, mut gy, mut hxx, mut hxy, mut hyy] = [0.0; 5];
+    if free_x {
+        gx -= ds / (s2 * rx);
+        hxx += ds * (1.0 / (s3 * x) + 0.5 / (s2 * x * rx));
+    }
+    if free_y {
+        gy -= ds / (s2 * ry);
+        hyy += ds * (1.0 / (s3 * y) + 0.5 / (s2 * y * ry));
+    }
+    if free_x && free_y {
+        hxy += ds / (s3 * rx * ry);
+    }
+    [gx, gy, hxx, hxy, hyy]
+}
+
 impl BarrierProblem {
     /// Builds the problem from midpoint coefficients.
     pub fn new(coef: &PathCoefficients, b_start: f64, b_end: f64) -> Self {
@@ -268,23 +291,8 @@ impl BarrierProblem {
             }
             f += 2.0 * ds / s;
             // Local gradient (gx, gy) and Hessian (hxx, hxy, hyy) of this segment.
-            let (mut gx, mut gy, mut hxx, mut hxy, mut hyy) = (0.0, 0.0, 0.0, 0.0, 0.0);
             let want = derivs.is_some();
-            if want {
-                let s2 = s * s;
-                let s3 = s2 * s;
-                if fx {
-                    gx -= ds / (s2 * rx);
-                    hxx += ds * (1.0 / (s3 * x) + 0.5 / (s2 * x * rx));
-                }
-                if fy {
-                    gy -= ds / (s2 * ry);
-                    hyy += ds * (1.0 / (s3 * y) + 0.5 / (s2 * y * ry));
-                }
-                if fx && fy {
-                    hxy += ds / (s3 * rx * ry);
-                }
-            }
+            let [mut gx, mut gy, mut hxx, mut hxy, mut hyy] = if want { segment_time_derivatives(ds, (x, y), (rx, ry), (fx, fy)) } else { [0.0; 5] };
             let bbar = 0.5 * (x + y);
             let rb = bbar.sqrt();
             for j in 0..self.ndof {

@@ -60,6 +60,13 @@ pub struct ExactOptimum {
     pub iterations: usize,
 }
 
+/// Whether a barrier solution at (κ_τ, κ_v) can start a certified run to
+/// T*: no viscous friction (no certificate) and positive weights (the duals
+/// λ = w/s).
+fn certifiable(p: &BarrierProblem, kappa_tau: f64, kappa_v: f64) -> bool {
+    !p.viscous && kappa_tau > 0.0 && kappa_v > 0.0
+}
+
 /// T* from the strictly feasible barrier solution `b` at (κ_τ, κ_v): the
 /// primal–dual method ([`primal_dual::to_optimum`], a handful of steps),
 /// else the barrier continuation ([`barrier_continuation`]). `upper` are the
@@ -75,7 +82,7 @@ pub fn continue_to_optimum(
     ws: &mut Workspace,
     work: &mut ExactScratch,
 ) -> Option<ExactOptimum> {
-    if p.viscous || !(kappa_tau > 0.0 && kappa_v > 0.0) {
+    if !certifiable(p, kappa_tau, kappa_v) {
         return None;
     }
     let w = p.weights(kappa_tau, kappa_v);
@@ -96,7 +103,7 @@ pub fn barrier_continuation(
     ws: &mut Workspace,
     work: &mut Vec<f64>,
 ) -> Option<ExactOptimum> {
-    if p.viscous || !(kappa_tau > 0.0 && kappa_v > 0.0) {
+    if !certifiable(p, kappa_tau, kappa_v) {
         return None;
     }
     work.clear();

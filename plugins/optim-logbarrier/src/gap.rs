@@ -63,18 +63,13 @@ pub fn certify(p: &BarrierProblem, w: Weights, b: &[f64], grad: &[f64], upper: &
     if p.viscous || grad.len() + 1 != p.n || upper.len() != p.n + 1 {
         return None;
     }
-    let mut eps = 0.0;
-    for (k, r) in grad.iter().enumerate() {
-        let (bi, ub) = (b[k + 1], upper[k + 1]);
-        eps += if *r >= 0.0 { r * bi } else { -r * (ub - bi).max(0.0) };
-    }
+    let eps = residual_term(b, grad, upper);
     if !eps.is_finite() {
         return None;
     }
     let duration = p.duration(b);
     let barrier_weights = p.barrier_weight_sum(w);
-    // A few ulps of the sum guard against round-off in T(b̂) itself.
-    let roundoff = 4.0 * p.n as f64 * f64::EPSILON * duration;
+    let roundoff = roundoff(p, duration);
     Some(GapCertificate {
         duration,
         // T* ≥ 0 holds trivially; a negative bound (large κ) says nothing more.
@@ -82,4 +77,23 @@ pub fn certify(p: &BarrierProblem, w: Weights, b: &[f64], grad: &[f64], upper: &
         barrier_weights,
         residual_term: eps,
     })
+}
+
+/// ε = Σ_i max(r_i b_i, −r_i (B_i − b_i)): how far the linear term r·(b* − b)
+/// can fall below 0 over the box 0 ≤ b* ≤ B, for the residual `grad` over
+/// the free variables b_1 … b_{N−1}.
+pub(crate) fn residual_term(b: &[f64], grad: &[f64], upper: &[f64]) -> f64 {
+    grad.iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let (bi, ub) = (b[k + 1], upper[k + 1]);
+            if *r >= 0.0 { r * bi } else { -r * (ub - bi).max(0.0) }
+        })
+        .sum()
+}
+
+/// A few ulps of the sum T(b) = Σ 2Δs/(√b_i + √b_{i+1}): the bound's guard
+/// against round-off in the duration itself.
+pub(crate) fn roundoff(p: &BarrierProblem, duration: f64) -> f64 {
+    4.0 * p.n as f64 * f64::EPSILON * duration
 }

@@ -34,7 +34,8 @@
 
 #![allow(clippy::needless_range_loop)] // index k ties b, the residual and the bounds together
 
-use crate::barrier::{BarrierProblem, Weights};
+use crate::barrier::{BarrierProblem, Weights, segment_time_derivatives};
+use crate::gap;
 use crate::tridiagonal;
 
 /// Predictor–corrector steps at most.
@@ -189,13 +190,9 @@ impl Iterate {
         self.complementarity = complementarity;
         // T* ≥ T(b) − Σ λ s − ε: the Lagrangian's linear lower bound over the
         // box 0 ≤ b ≤ B ([`crate::gap`]).
-        let mut eps = 0.0;
-        for k in 1..n {
-            let (r, bk, ub) = (self.resid[k], self.b[k], upper[k]);
-            eps += if r >= 0.0 { r * bk } else { -r * (ub - bk).max(0.0) };
-        }
-        let gap = complementarity + eps + 4.0 * n as f64 * f64::EPSILON * self.duration;
-        self.gap = if gap.is_finite() && self.duration.is_finite() { gap } else { f64::INFINITY };
+        let eps = gap::residual_term(&self.b, &self.resid[1..n], upper);
+        let certified = complementarity + eps + gap::roundoff(p, self.duration);
+        self.gap = if certified.is_finite() && self.duration.is_finite() { certified } else { f64::INFINITY };
         true
     }
 }
@@ -214,7 +211,6 @@ pub struct DualScratch {
     /// The step over b 0 … N (0 at the fixed ends).
     db: Vec<f64>,
     rhs: Vec<f64>,
-    dir: Vec<f64>,
     solve_scratch: Vec<f64>,
 }
 
@@ -229,7 +225,7 @@ impl DualScratch {
         }
         self.db.clear();
         self.db.resize(n + 1, 0.0);
-        for v in [&mut self.rhs, &mut self.dir, &mut self.solve_scratch] {
+        for v in [&mut self.rhs, &mut self.solve_scratch] {
             v.clear();
             v.resize(n.saturating_sub(1), 0.0);
         }
@@ -240,20 +236,16 @@ impl DualScratch {
         self.rows.capacity_bytes()
             + self.at.capacity_bytes()
             + self.trial.capacity_bytes()
-            + [&self.target, &self.dl, &self.db, &self.rhs, &self.dir, &self.solve_scratch].iter().map(|v| v.capacity()).sum::<usize>() * size_of::<f64>()
+            + [&self.target, &self.dl, &self.db, &self.rhs, &self.solve_scratch].iter().map(|v| v.capacity()).sum::<usize>() * size_of::<f64>()
     }
 
     /// Solves `(∇²T + Σ (λ/s) a aᵀ) Δb = rhs` into `db` (0 at the fixed
     /// ends); false if the system is singular.
     fn solve_into_db(&mut self, n: usize) -> bool {
         let at = &self.at;
-        if !tridiagonal::solve_spd(&at.diag[1..n], &at.off[1..n - 1], &self.rhs, &mut self.dir, &mut self.solve_scratch) {
-            return false;
-        }
         self.db[0] = 0.0;
         self.db[n] = 0.0;
-        self.db[1..n].copy_from_slice(&self.dir);
-        true
+        tridiagonal::solve_spd(&at.diag[1..n], &at.off[1..n - 1], &self.rhs, &mut self.db[1..n], &mut self.solve_scratch)
     }
 
     /// The affine step (complementarity target 0) into `db`, and the
@@ -355,7 +347,6 @@ fn cut(worst: f64) -> f64 {
 /// b's index (the entries of the fixed ends are left 0).
 fn time_derivatives(p: &BarrierProblem, b: &[f64], grad: &mut [f64], diag: &mut [f64], off: &mut [f64]) -> f64 {
     let n = p.n;
-    let ds = p.ds;
     grad.fill(0.0);
     diag.fill(0.0);
     off.fill(0.0);
@@ -363,21 +354,14 @@ fn time_derivatives(p: &BarrierProblem, b: &[f64], grad: &mut [f64], diag: &mut 
     for i in 0..n {
         let (x, y) = (b[i], b[i + 1]);
         let (rx, ry) = (x.max(0.0).sqrt(), y.max(0.0).sqrt());
-        let s = rx + ry;
-        t += 2.0 * ds / s;
-        let (is2, is3) = (ds / (s * s), ds / (s * s * s));
-        let (fx, fy) = (i >= 1, i + 1 < n);
-        if fx {
-            grad[i] -= is2 / rx;
-            diag[i] += is3 / x + 0.5 * is2 / (x * rx);
-        }
-        if fy {
-            grad[i + 1] -= is2 / ry;
-            diag[i + 1] += is3 / y + 0.5 * is2 / (y * ry);
-        }
-        if fx && fy {
-            off[i] += is3 / (rx * ry);
-        }
+        // As `BarrierProblem::duration`, term by term.
+        t += 2.0 * p.ds / (rx + ry);
+        let [gx, gy, hxx, hxy, hyy] = segment_time_derivatives(p.ds, (x, y), (rx, ry), (i >= 1, i + 1 < n));
+        grad[i] += gx;
+        grad[i + 1] += gy;
+        diag[i] += hxx;
+        diag[i + 1] += hyy;
+        off[i] += hxy;
     }
     t
 }

@@ -180,6 +180,7 @@ pub fn polish(chain: &Chain, target: &Isometry3<f64>, q: &mut [f64], steps: usiz
 
 /// [`polish`] with the chain's [`FkTable`] (shared by the candidates of one IK call).
 fn polish_with(table: &FkTable, chain: &Chain, target: &Isometry3<f64>, q: &mut [f64], steps: usize) -> (f64, f64) {
+    // (position error m, orientation error rad) of q against the target.
     let target_tf = Tf::from_iso(target);
     let residual = |q: &[f64]| target_tf.distance(&table.end_effector(chain, q));
     let mut res = residual(q);
@@ -203,11 +204,6 @@ fn polish_with(table: &FkTable, chain: &Chain, target: &Isometry3<f64>, q: &mut 
         }
     }
     res
-}
-
-/// `(position error m, orientation error rad)` of `q` against `target`.
-pub fn residual(chain: &Chain, target: &Isometry3<f64>, q: &[f64]) -> (f64, f64) {
-    Tf::from_iso(target).distance(&crate::kinematics::end_effector_tf(chain, q))
 }
 
 pub(crate) fn sort_dedupe(mut sols: Vec<Vec<f64>>, seed: &[f64]) -> Vec<JointVector> {
