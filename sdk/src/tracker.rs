@@ -203,6 +203,9 @@ pub struct Measurement {
     pub markers: Vec<i32>,
     /// RMS reprojection error of the used features (px).
     pub reprojection_px: Option<f64>,
+    /// Standard deviation of the tip position (m), when the tracker estimates it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_sigma_m: Option<f64>,
     /// Time the measurement took (µs).
     pub solve_us: u64,
 }

@@ -4,10 +4,11 @@
 //! ## `rpar track`
 //!
 //! `{"found": bool, "position": [x,y,z], "quaternion": [w,x,y,z], "tip": [x,y,z],
-//! "markers": [ids], "reprojection_px": f, "solve_us": n}` — the cube frame T
-//! in the left camera frame C (`x_C = R·x_T + position`), metres; `tip` in C.
+//! "markers": [ids], "reprojection_px": f, "tip_sigma_m": f, "solve_us": n}` — the cube frame T
+//! in the left camera frame C (`x_C = R·x_T + position`), metres; `tip` in C;
+//! `tip_sigma_m` the tip's standard deviation ([`CubeEstimate::tip_sigma_m`]).
 //! When `found` is false, `position`, `quaternion`, `tip` and
-//! `reprojection_px` are `null` and `markers` is empty.
+//! `reprojection_px` are `null`, `tip_sigma_m` is absent and `markers` is empty.
 
 use std::fmt;
 use std::io::Write;
@@ -41,10 +42,11 @@ pub fn record_of(cube: &CubeModel, e: &CubeEstimate) -> TrackRecord {
                 tip: Some([tip.x, tip.y, tip.z]),
                 markers: e.markers.clone(),
                 reprojection_px: Some(e.reprojection_px),
+                tip_sigma_m: Some(e.tip_sigma_m),
                 solve_us: e.solve_us,
             }
         }
-        None => TrackRecord { found: false, position: None, quaternion: None, tip: None, markers: Vec::new(), reprojection_px: None, solve_us: e.solve_us },
+        None => TrackRecord { found: false, position: None, quaternion: None, tip: None, markers: Vec::new(), reprojection_px: None, tip_sigma_m: None, solve_us: e.solve_us },
     }
 }
 

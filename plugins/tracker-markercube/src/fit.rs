@@ -239,6 +239,37 @@ pub fn refine_pose(rig: &StereoRig, obs: &[Observation], init: &Isometry3<f64>, 
     Some(Refined { pose, rms_px: rms, residuals_px: residuals, information: info })
 }
 
+/// The Gauss–Newton information matrix of `obs` at `pose` with each
+/// observation weighted by its own corner noise, `H = Σ Jᵢᵀ Jᵢ / σᵢ²`
+/// (`sigmas_px[i]` px for observation `i`, J in px per unit perturbation).
+pub fn information(rig: &StereoRig, obs: &[Observation], pose: &Isometry3<f64>, sigmas_px: &[f64]) -> Matrix6<f64> {
+    let mut h = Matrix6::zeros();
+    for (o, s) in obs.iter().zip(sigmas_px) {
+        let x = pose.transform_point(&o.model).coords;
+        if let Some((_, j)) = project_with_jacobian(rig, o.side, &x) {
+            let j = j * (rig.camera(o.side).focal() / s);
+            h += j.transpose() * j;
+        }
+    }
+    h
+}
+
+/// Standard deviation (m, root of the covariance's trace) of the object
+/// point `x_obj` in C under `pose` with information matrix `h`
+/// ([`information`]): first-order propagation of `Σ_δ = H⁻¹` through
+/// `∂x_c/∂δ = [−[x_c]× I]`. Infinite when the pose is not determined.
+pub fn point_sigma(h: &Matrix6<f64>, pose: &Isometry3<f64>, x_obj: &Point3<f64>) -> f64 {
+    let Some(cov) = h.cholesky().map(|c| c.inverse()) else {
+        return f64::INFINITY;
+    };
+    let x_c = pose.transform_point(x_obj).coords;
+    let mut j = nalgebra::Matrix3x6::zeros();
+    j.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-x_c.cross_matrix()));
+    j.fixed_view_mut::<3, 3>(0, 3).copy_from(&Matrix3::identity());
+    let var = (j * cov * j.transpose()).trace();
+    if var.is_finite() && var >= 0.0 { var.sqrt() } else { f64::INFINITY }
+}
+
 /// Angle (rad) between two rotations.
 pub fn rotation_angle(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
     a.angle_to(b)

@@ -14,7 +14,7 @@ use crate::camera::CameraModel;
 use crate::cube::{CubeModel, local_square};
 use crate::detect::{Detection, Detector};
 use crate::error::{MarkerCubeError, Result};
-use crate::fit::{Observation, Refined, ippe, refine_pose, residuals_px, robust_kabsch};
+use crate::fit::{Observation, Refined, information, ippe, point_sigma, refine_pose, residuals_px, robust_kabsch};
 use crate::stereo_rig::{Side, StereoRig};
 use crate::triangulate::triangulate;
 
@@ -33,11 +33,22 @@ pub struct EstimatorOptions {
     pub marker_outlier_px: f64,
     /// LM iterations.
     pub iterations: usize,
+    /// Corner noise (px) of a sharp marker, whose edge points lie within
+    /// [`SHARP_EDGE_RMS_PX`] of their fitted lines; a marker with a larger
+    /// edge RMS (blur, a grazing view) has its corners' noise scaled up by
+    /// the ratio. Propagated to [`CubeEstimate::tip_sigma_m`].
+    pub corner_sigma_px: f64,
+    /// A pose whose tip σ from the fit's geometry (corner noise as in
+    /// [`CubeEstimate::tip_sigma_m`], before the residual scaling) exceeds
+    /// this (m) is not reported: one small marker far away or seen head-on fixes the tip only
+    /// to centimetres (its depth or its tilt is weakly observed), and such a
+    /// pose is wrong by more than a user can see at a glance.
+    pub max_tip_sigma_m: f64,
 }
 
 impl Default for EstimatorOptions {
     fn default() -> Self {
-        Self { roi: true, roi_margin: 0.6, max_rms_px: 1.5, huber_px: 1.0, marker_outlier_px: 1.0, iterations: 15 }
+        Self { roi: true, roi_margin: 0.6, max_rms_px: 1.5, huber_px: 1.0, marker_outlier_px: 1.0, iterations: 15, corner_sigma_px: 0.1, max_tip_sigma_m: 0.004 }
     }
 }
 
@@ -56,6 +67,11 @@ pub struct CubeEstimate {
     pub reprojection_px: f64,
     /// Confidence in [0, 1].
     pub confidence: f64,
+    /// Standard deviation (m) of the probe tip in C: the fit's geometry
+    /// propagated from its corners' noise ([`EstimatorOptions::corner_sigma_px`],
+    /// first-order, [`point_sigma`]), scaled up when the reprojection
+    /// residuals show more noise than that; NaN when no fit was made.
+    pub tip_sigma_m: f64,
     /// Wall time of the whole estimate (µs).
     pub solve_us: u64,
     /// `true` when detection ran in a region of interest only.
@@ -203,6 +219,7 @@ impl CubePoseEstimator {
             corners: 0,
             reprojection_px: f64::NAN,
             confidence: 0.0,
+            tip_sigma_m: f64::NAN,
             solve_us: 0,
             used_roi: false,
             detections: [Vec::new(), Vec::new()],
@@ -310,6 +327,18 @@ impl CubePoseEstimator {
         if refined.pose.translation.vector.z <= 0.0 {
             return est;
         }
+        let sigmas: Vec<f64> = obs.iter().map(|o| self.corner_sigma_px(&est.detections, o)).collect();
+        let h = information(&self.rig, &obs, &refined.pose, &sigmas);
+        // The gate judges the geometry alone (corners as good as their edge
+        // fits say); the reported σ is scaled up by the fit's own residuals
+        // when they are larger than that noise (reduced χ², 2 per corner, 6 fitted).
+        let geometric = point_sigma(&h, &refined.pose, &Point3::from(self.cube.tip));
+        let chi2: f64 = refined.residuals_px.iter().zip(&sigmas).map(|(r, s)| (r / s).powi(2)).sum();
+        let dof = (2 * obs.len()).saturating_sub(6).max(1) as f64;
+        est.tip_sigma_m = geometric * (chi2 / dof).sqrt().max(1.0);
+        if !(geometric <= self.options.max_tip_sigma_m) {
+            return est;
+        }
         let mut ids: Vec<i32> = obs.iter().map(|o| o.marker).collect();
         ids.sort_unstable();
         ids.dedup();
@@ -373,6 +402,17 @@ impl CubePoseEstimator {
         (!ambiguous).then_some(best)
     }
 
+    /// The corner noise (px) of observation `o`: [`EstimatorOptions::corner_sigma_px`]
+    /// scaled by its detection's edge RMS beyond [`SHARP_EDGE_RMS_PX`]
+    /// (unrefined corners count as 5× that RMS).
+    fn corner_sigma_px(&self, dets: &[Vec<Detection>; 2], o: &Observation) -> f64 {
+        let edge_rms = dets[o.side.index()]
+            .iter()
+            .find(|d| d.id == o.marker)
+            .map_or(f64::INFINITY, |d| if d.refined && d.edge_rms_px.is_finite() { d.edge_rms_px } else { 5.0 * SHARP_EDGE_RMS_PX });
+        self.options.corner_sigma_px * (edge_rms / SHARP_EDGE_RMS_PX).max(1.0)
+    }
+
     /// Refines, then drops markers whose own RMS error is an outlier and refines again.
     fn refine_with_outliers(&self, obs: &mut Vec<Observation>, init: &Isometry3<f64>) -> Option<Refined> {
         let o = &self.options;
@@ -399,6 +439,10 @@ impl CubePoseEstimator {
         Some(refined)
     }
 }
+
+/// Edge RMS (px) of the edge-line fits of a sharp marker (0.07–0.11 px on
+/// the synthetic frames; 0.35–0.5 px under an 8-px motion streak).
+pub const SHARP_EDGE_RMS_PX: f64 = 0.12;
 
 /// The cube's markers in one image: detection, corner refinement, and ids
 /// seen twice dropped (ambiguous).

@@ -6,5 +6,6 @@ mod charuco;
 mod commission;
 mod errors;
 mod flip;
+mod hard_frames;
 mod replay;
 mod tracking;

@@ -34,6 +34,9 @@ pub struct RenderOptions {
     pub occlusion_probability: f64,
     /// White margin (m) printed around each cube marker.
     pub quiet_zone: f64,
+    /// Motion-blur streak length range (px), drawn per frame; `(0, 0)`: none.
+    /// The streak follows the cube's image motion (see [`Scene::streak_px`]).
+    pub motion_blur_px: (f64, f64),
 }
 
 impl RenderOptions {
@@ -55,6 +58,7 @@ impl Default for RenderOptions {
             clutter_markers: 8,
             occlusion_probability: 0.15,
             quiet_zone: 0.005,
+            motion_blur_px: (0.0, 0.0),
         }
     }
 }
@@ -145,6 +149,11 @@ pub struct Scene {
     pub light: Vector3<f64>,
     /// Blur σ (px).
     pub blur_sigma: f64,
+    /// Motion blur: the image displacement (px) during the exposure, as a
+    /// uniform streak centred on the rendered pose, so the ground truth is the
+    /// pose at mid-exposure. Zero: none. (The whole image is streaked, as when
+    /// the camera shakes; the cube's own streak is what the tracker meets.)
+    pub streak_px: Vector2<f64>,
     /// Seed of the background and the noise.
     pub seed: u64,
 }
@@ -412,6 +421,7 @@ impl SyntheticRenderer {
             }
         }
         let img = Mat::new_rows_cols_with_data(h as i32, w as i32, &buf).map_err(MarkerCubeError::cv("Mat::new_rows_cols_with_data"))?;
+        let img = streaked(&img, &scene.streak_px)?;
         let mut blurred = Mat::default();
         imgproc::gaussian_blur(&img, &mut blurred, Size::new(0, 0), scene.blur_sigma, scene.blur_sigma, core::BORDER_REPLICATE)
             .map_err(MarkerCubeError::cv("GaussianBlur"))?;
@@ -500,4 +510,35 @@ fn ray_at(map: &[[f32; 2]], w: usize, x: usize, y: usize, fx: f32, fy: f32) -> [
         out[k] = top * (1.0 - ty) + bot * ty;
     }
     out
+}
+
+/// `img` (CV_32F) convolved with a uniform line of `streak` px centred on
+/// the pixel (the exposure's box-shaped time window); unchanged below 0.5 px.
+fn streaked(img: &(impl MatTraitConst + core::ToInputArray), streak: &Vector2<f64>) -> Result<Mat> {
+    let len = streak.norm();
+    if !(len >= 0.5) {
+        return img.try_clone().map_err(MarkerCubeError::cv("Mat::clone"));
+    }
+    // An odd kernel wide enough for the streak, filled by sub-sampling the segment.
+    let half = (0.5 * len).ceil() as i32 + 1;
+    let side = 2 * half + 1;
+    let mut kernel = vec![0.0f32; (side * side) as usize];
+    let samples = (8.0 * len).ceil() as usize;
+    for k in 0..samples {
+        let s = (k as f64 + 0.5) / samples as f64 - 0.5;
+        let (x, y) = (f64::from(half) + s * streak.x, f64::from(half) + s * streak.y);
+        // Bilinear splat keeps the streak's position sub-pixel exact.
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        for (dx, dy, wgt) in [(0, 0, (1.0 - fx) * (1.0 - fy)), (1, 0, fx * (1.0 - fy)), (0, 1, (1.0 - fx) * fy), (1, 1, fx * fy)] {
+            let (xi, yi) = (x0 as i32 + dx, y0 as i32 + dy);
+            if (0..side).contains(&xi) && (0..side).contains(&yi) {
+                kernel[(yi * side + xi) as usize] += (wgt / samples as f64) as f32;
+            }
+        }
+    }
+    let kernel = Mat::new_rows_cols_with_data(side, side, &kernel).map_err(MarkerCubeError::cv("Mat::new_rows_cols_with_data"))?;
+    let mut out = Mat::default();
+    imgproc::filter_2d(img, &mut out, -1, &kernel, core::Point::new(-1, -1), 0.0, core::BORDER_REPLICATE).map_err(MarkerCubeError::cv("filter2D"))?;
+    Ok(out)
 }

@@ -186,12 +186,14 @@ impl SyntheticSequence {
                 patches.push(finger);
             }
         }
+        let streak_px = self.streak(i, &mut rng);
         let scene = Scene {
             patches,
             gain: rng.random_range(opts.gain.0..opts.gain.1),
             gradient: rng.random_range(-0.3..0.3),
             light: Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..0.0), -1.0),
             blur_sigma: rng.random_range(opts.blur_sigma.0..opts.blur_sigma.1),
+            streak_px,
             seed: rng.random::<u64>(),
         };
         let [left, right] = self.renderer.render(&scene)?;
@@ -200,6 +202,27 @@ impl SyntheticSequence {
             None => self.cube.markers.iter().map(|m| (m.id, [false, false])).collect(),
         };
         Ok(SyntheticFrame { left, right, stamp: i as f64 / self.config.fps, truth, visible })
+    }
+
+    /// The motion-blur streak of frame `i` (px): a length drawn from
+    /// [`RenderOptions::motion_blur_px`] along the cube centre's image motion
+    /// between the neighbouring frames (a random direction when it does not move).
+    fn streak(&self, i: usize, rng: &mut ChaCha8Rng) -> Vector2<f64> {
+        let (lo, hi) = self.renderer.options.motion_blur_px;
+        if !(hi > 0.0) {
+            return Vector2::zeros();
+        }
+        let len = if hi > lo { rng.random_range(lo..hi) } else { hi };
+        let centre = |k: usize| self.renderer.rig().project(Side::Left, &Point3::from(self.pose(k).translation.vector));
+        let motion = match (centre(i.saturating_sub(1)), centre(i + 1)) {
+            (Some(a), Some(b)) => (b - a).try_normalize(1e-6),
+            _ => None,
+        };
+        let dir = motion.unwrap_or_else(|| {
+            let a = rng.random_range(0.0..std::f64::consts::TAU);
+            Vector2::new(a.cos(), a.sin())
+        });
+        dir * len
     }
 }
 
@@ -240,6 +263,7 @@ pub fn fiducial_pair(renderer: &mut SyntheticRenderer, id: i32, side_m: f64, t_c
         gradient: rng.random_range(-0.3..0.3),
         light: Vector3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..0.0), -1.0),
         blur_sigma: rng.random_range(opts.blur_sigma.0..opts.blur_sigma.1),
+        streak_px: Vector2::zeros(),
         seed: rng.random::<u64>(),
     };
     renderer.render(&scene)
