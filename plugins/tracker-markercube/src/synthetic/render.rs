@@ -421,10 +421,14 @@ impl SyntheticRenderer {
             }
         }
         let img = Mat::new_rows_cols_with_data(h as i32, w as i32, &buf).map_err(MarkerCubeError::cv("Mat::new_rows_cols_with_data"))?;
-        let img = streaked(&img, &scene.streak_px)?;
         let mut blurred = Mat::default();
         imgproc::gaussian_blur(&img, &mut blurred, Size::new(0, 0), scene.blur_sigma, scene.blur_sigma, core::BORDER_REPLICATE)
             .map_err(MarkerCubeError::cv("GaussianBlur"))?;
+        // The streak after the optics' blur: both are convolutions, so the order does not matter.
+        if let Some(kernel) = streak_kernel(&scene.streak_px)? {
+            let sharp = std::mem::take(&mut blurred);
+            imgproc::filter_2d(&sharp, &mut blurred, -1, &kernel, core::Point::new(-1, -1), 0.0, core::BORDER_REPLICATE).map_err(MarkerCubeError::cv("filter2D"))?;
+        }
         let mut noisy: Vec<f32> = Vec::with_capacity(w * h);
         let data = blurred.data_typed::<f32>().map_err(MarkerCubeError::cv("Mat::data_typed"))?;
         let mask = self.noise.len() - 1;
@@ -512,12 +516,12 @@ fn ray_at(map: &[[f32; 2]], w: usize, x: usize, y: usize, fx: f32, fy: f32) -> [
     out
 }
 
-/// `img` (CV_32F) convolved with a uniform line of `streak` px centred on
-/// the pixel (the exposure's box-shaped time window); unchanged below 0.5 px.
-fn streaked(img: &(impl MatTraitConst + core::ToInputArray), streak: &Vector2<f64>) -> Result<Mat> {
+/// The CV_32F kernel of a uniform line of `streak` px centred on the pixel
+/// (the exposure's box-shaped time window); `None` below 0.5 px.
+fn streak_kernel(streak: &Vector2<f64>) -> Result<Option<Mat>> {
     let len = streak.norm();
     if !(len >= 0.5) {
-        return img.try_clone().map_err(MarkerCubeError::cv("Mat::clone"));
+        return Ok(None);
     }
     // An odd kernel wide enough for the streak, filled by sub-sampling the segment.
     let half = (0.5 * len).ceil() as i32 + 1;
@@ -538,7 +542,5 @@ fn streaked(img: &(impl MatTraitConst + core::ToInputArray), streak: &Vector2<f6
         }
     }
     let kernel = Mat::new_rows_cols_with_data(side, side, &kernel).map_err(MarkerCubeError::cv("Mat::new_rows_cols_with_data"))?;
-    let mut out = Mat::default();
-    imgproc::filter_2d(img, &mut out, -1, &kernel, core::Point::new(-1, -1), 0.0, core::BORDER_REPLICATE).map_err(MarkerCubeError::cv("filter2D"))?;
-    Ok(out)
+    kernel.try_clone().map(Some).map_err(MarkerCubeError::cv("Mat::clone"))
 }
