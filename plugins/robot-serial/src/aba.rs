@@ -12,12 +12,14 @@
 
 #![allow(clippy::needless_range_loop)] // body index i ties the per-body arrays together
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use rpar_sdk::robot::sgn;
 
 use crate::chain::MAX_DOF;
-use crate::rnea::{FastChain, joint_transform};
-use crate::spatial::{RigidInertia, body_inertia, cross_force, cross_motion, force_to_parent, project, rigid_times_axis};
+use crate::joint_frame::{DhFrame, GeneralFrame, JointFrame};
+use crate::joint_rotation::JointRotation;
+use crate::rnea::FastChain;
+use crate::spatial::{RigidInertia, body_inertia, cross_force, force_to_parent};
 
 /// Below this joint speed (rad/s or m/s) a velocity is round-off of zero
 /// and Coulomb friction does not act.
@@ -43,28 +45,52 @@ fn sgn_at_rest(v: f64) -> f64 {
 pub fn forward_dynamics(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> bool {
     // Per-body arrays sized to the chain (the stack buffers are zeroed on
     // every call: MAX_DOF of them cost more than the arithmetic of a 5-axis arm).
-    match fc.dof() {
-        0 => true,
-        1 => kernel::<1>(fc, q, qd, tau, qdd),
-        2 => kernel::<2>(fc, q, qd, tau, qdd),
-        3 => kernel::<3>(fc, q, qd, tau, qdd),
-        4 => kernel::<4>(fc, q, qd, tau, qdd),
-        5 => kernel::<5>(fc, q, qd, tau, qdd),
-        6 => kernel::<6>(fc, q, qd, tau, qdd),
-        7 => kernel::<7>(fc, q, qd, tau, qdd),
-        8 => kernel::<8>(fc, q, qd, tau, qdd),
-        _ => kernel::<MAX_DOF>(fc, q, qd, tau, qdd),
+    if fc.dh_form {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { dh_avx2(fc, q, qd, tau, qdd) };
+        }
+        dispatch::<DhFrame>(fc, q, qd, tau, qdd)
+    } else {
+        dispatch::<GeneralFrame>(fc, q, qd, tau, qdd)
     }
 }
 
-/// [`forward_dynamics`] with arrays of `D ≥ dof` bodies.
-fn kernel<const D: usize>(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> bool {
+/// The D-H kernel compiled for AVX2 (the same IEEE operations, wider registers).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn dh_avx2(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> bool {
+    dispatch::<DhFrame>(fc, q, qd, tau, qdd)
+}
+
+/// The kernel with arrays sized to the chain.
+#[inline(always)]
+fn dispatch<F: JointFrame>(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> bool {
+    match fc.dof() {
+        0 => true,
+        1 => kernel::<1, F>(fc, q, qd, tau, qdd),
+        2 => kernel::<2, F>(fc, q, qd, tau, qdd),
+        3 => kernel::<3, F>(fc, q, qd, tau, qdd),
+        4 => kernel::<4, F>(fc, q, qd, tau, qdd),
+        5 => kernel::<5, F>(fc, q, qd, tau, qdd),
+        6 => kernel::<6, F>(fc, q, qd, tau, qdd),
+        7 => kernel::<7, F>(fc, q, qd, tau, qdd),
+        8 => kernel::<8, F>(fc, q, qd, tau, qdd),
+        _ => kernel::<MAX_DOF, F>(fc, q, qd, tau, qdd),
+    }
+}
+
+/// [`forward_dynamics`] with arrays of `D ≥ dof` bodies, in the joint-frame convention `F`.
+#[inline(always)]
+fn kernel<const D: usize, F: JointFrame>(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> bool {
     let n = fc.dof();
     let z = Vector3::zeros();
-    let mut rot = [Matrix3::zeros(); D];
-    let mut pos = [z; D];
+    let (r0, p0) = F::transform(&fc.joints[0], 0.0);
+    let mut rot = [r0; D];
+    let mut pos = [p0; D];
     for (i, (j, &qi)) in fc.joints.iter().zip(q).enumerate().take(D) {
-        (rot[i], pos[i]) = joint_transform(j, qi);
+        (rot[i], pos[i]) = F::transform(j, qi);
     }
     let mut cw = [z; D];
     let mut cl = [z; D];
@@ -76,12 +102,12 @@ fn kernel<const D: usize>(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qd
         let j = &fc.joints[i];
         let (r, p) = (&rot[i], &pos[i]);
         // X v_parent = [E ω; E (v − p × ω)].
-        let mut w = r.tr_mul(&pw);
-        let mut v = r.tr_mul(&(pl - p.cross(&pw)));
-        let (sw, sl) = if j.prismatic { (z, j.axis * qd[i]) } else { (j.axis * qd[i], z) };
+        let mut w = r.rotate_back(&pw);
+        let mut v = r.rotate_back(&(pl - p.cross(&pw)));
+        let (sw, sl) = F::along_axis(j, qd[i]);
         w += sw;
         v += sl;
-        (cw[i], cl[i]) = cross_motion(&w, &v, &sw, &sl);
+        (cw[i], cl[i]) = F::velocity_product(j, &w, &v, qd[i]);
         let (hn, hf) = body_inertia(j).mul(&w, &v);
         (pn[i], pf[i]) = cross_force(&w, &v, &hn, &hf);
         (pw, pl) = (w, v);
@@ -94,7 +120,6 @@ fn kernel<const D: usize>(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qd
     // term instead of a 6×6 congruence.
     let mut uw = [z; D];
     let mut ul = [z; D];
-    let mut d = [0.0; D];
     let mut u = [0.0; D];
     let (mut yn, mut yf, mut inv_d) = ([z; D], [z; D], [0.0; D]);
     let mut composite = RigidInertia::ZERO;
@@ -102,24 +127,25 @@ fn kernel<const D: usize>(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qd
         let j = &fc.joints[i];
         composite = body_inertia(j).plus(&composite);
         // U = I^A S, D = Sᵀ U + rotor, u = τ − friction − Sᵀ p^A.
-        let (mut uwi, mut uli) = rigid_times_axis(&composite, j);
+        let (mut uwi, mut uli) = F::times_axis(&composite, j);
         for m in i + 1..n {
-            let k = project(j, &yn[m], &yf[m]) * inv_d[m];
+            let k = F::project(j, &yn[m], &yf[m]) * inv_d[m];
             uwi -= yn[m] * k;
             uli -= yf[m] * k;
         }
-        let di = project(j, &uwi, &uli) + j.rotor;
+        let di = F::project(j, &uwi, &uli) + j.rotor;
         if !(di > 0.0 && di.is_finite()) {
             return false;
         }
         let friction = j.friction.viscous * qd[i] + j.friction.coulomb * sgn_at_rest(qd[i]);
-        let ui = tau[i] - friction - project(j, &pn[i], &pf[i]);
-        (uw[i], ul[i], d[i], u[i]) = (uwi, uli, di, ui);
+        let ui = tau[i] - friction - F::project(j, &pn[i], &pf[i]);
+        // 1/D once: pass 3 multiplies by it (no division on its serial chain).
+        (uw[i], ul[i], u[i], inv_d[i]) = (uwi, uli, ui, 1.0 / di);
         if i == 0 {
             continue;
         }
         // I^a = I^A − U Uᵀ/D (the term m = i joins);  p^a = p^A + I^a c + U u/D.
-        (yn[i], yf[i], inv_d[i]) = (uwi, uli, 1.0 / di);
+        (yn[i], yf[i]) = (uwi, uli);
         let (mut icn, mut icf) = composite.mul(&cw[i], &cl[i]);
         for m in i..n {
             let k = (yn[m].dot(&cw[i]) + yf[m].dot(&cl[i])) * inv_d[m];
@@ -144,15 +170,12 @@ fn kernel<const D: usize>(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qd
     for i in 0..n {
         let j = &fc.joints[i];
         let (r, p) = (&rot[i], &pos[i]);
-        let w = r.tr_mul(&aw) + cw[i];
-        let v = r.tr_mul(&(al - p.cross(&aw))) + cl[i];
-        let qddi = (u[i] - uw[i].dot(&w) - ul[i].dot(&v)) / d[i];
+        let w = r.rotate_back(&aw) + cw[i];
+        let v = r.rotate_back(&(al - p.cross(&aw))) + cl[i];
+        let qddi = (u[i] - uw[i].dot(&w) - ul[i].dot(&v)) * inv_d[i];
         qdd[i] = qddi;
-        if j.prismatic {
-            (aw, al) = (w, v + j.axis * qddi);
-        } else {
-            (aw, al) = (w + j.axis * qddi, v);
-        }
+        let (sw, sl) = F::along_axis(j, qddi);
+        (aw, al) = (w + sw, v + sl);
     }
     true
 }
@@ -160,6 +183,7 @@ fn kernel<const D: usize>(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qd
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Matrix3;
     use crate::crba::{cholesky_solve, mass_matrix};
     use crate::rnea::rnea;
 
@@ -218,6 +242,34 @@ mod tests {
         for id in ["scorbot-er7", "ur5"] {
             let robot = crate::load_robot(id, &root).expect("robot");
             agree(&FastChain::new(robot.chain()), 5, 500);
+        }
+    }
+
+    #[test]
+    fn the_dh_kernel_equals_the_general_one_and_avx2_changes_no_bit() {
+        let root = crate::plugin::repo_assets_root();
+        let fc = FastChain::new(crate::load_robot("scorbot-er7", &root).expect("robot").chain());
+        assert!(fc.dh_form, "the Scorbot's chain is in D-H form");
+        assert!(!FastChain::new(crate::load_robot("ur5", &root).expect("robot").chain()).dh_form, "the UR5 turns about y");
+        let mut rnd = rng(3);
+        for _ in 0..500 {
+            let q: Vec<f64> = (0..5).map(|_| 3.0 * rnd()).collect();
+            let qd: Vec<f64> = (0..5).map(|_| 2.0 * rnd()).collect();
+            let tau: Vec<f64> = (0..5).map(|_| 20.0 * rnd()).collect();
+            let (mut dh, mut general) = ([0.0; 5], [0.0; 5]);
+            assert!(dispatch::<DhFrame>(&fc, &q, &qd, &tau, &mut dh));
+            assert!(dispatch::<GeneralFrame>(&fc, &q, &qd, &tau, &mut general));
+            let scale = general.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            for (a, b) in dh.iter().zip(&general) {
+                assert!((a - b).abs() <= 1e-12 * scale, "D-H {dh:?} vs general {general:?}");
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                let mut wide = [0.0; 5];
+                // SAFETY: the CPU has AVX2 (checked just above).
+                assert!(unsafe { dh_avx2(&fc, &q, &qd, &tau, &mut wide) });
+                assert_eq!(wide.map(f64::to_bits), dh.map(f64::to_bits), "the AVX2 build rounds as the plain one");
+            }
         }
     }
 

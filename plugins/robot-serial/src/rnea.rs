@@ -15,6 +15,7 @@ use rpar_sdk::Friction;
 use rpar_sdk::robot::sgn;
 
 use crate::chain::{Chain, JointKind, MAX_DOF};
+use crate::joint_rotation::{DhRotation, Twist};
 
 /// Per-joint constants pre-extracted from the [`Chain`] for the hot loops.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,6 +28,8 @@ pub struct FastJoint {
     pub axis: Vector3<f64>,
     /// Axis is exactly +z (D-H): cheap rotation.
     pub axis_is_z: bool,
+    /// The fixed origin's rotation when it is a twist about x (D-H).
+    pub twist: Option<Twist>,
     /// Prismatic joint.
     pub prismatic: bool,
     /// Joint offset.
@@ -53,12 +56,15 @@ pub struct FastChain {
     pub joints: Vec<FastJoint>,
     /// Gravity expressed in the frame J0 (base transform applied).
     pub gravity_j0: Vector3<f64>,
+    /// Every joint is in D-H form (a twisted origin, axis = body z): the
+    /// kernels run in [`crate::joint_frame::DhFrame`].
+    pub dh_form: bool,
 }
 
 impl FastChain {
     /// Extracts the constants of `chain`.
     pub fn new(chain: &Chain) -> Self {
-        let joints = chain
+        let joints: Vec<FastJoint> = chain
             .elements
             .iter()
             .map(|e| FastJoint {
@@ -66,6 +72,7 @@ impl FastChain {
                 pos_o: e.origin.translation.vector,
                 axis: e.axis.into_inner(),
                 axis_is_z: e.axis.into_inner() == Vector3::z(),
+                twist: Twist::of(&e.origin.rotation.to_rotation_matrix().into_inner()),
                 prismatic: e.kind == JointKind::Prismatic,
                 offset: e.offset,
                 mass: e.inertia.mass,
@@ -76,9 +83,11 @@ impl FastChain {
                 friction: e.friction,
             })
             .collect();
+        let dh_form = joints.iter().all(|j| j.twist.is_some() && j.axis_is_z);
         Self {
             joints,
             gravity_j0: chain.base.rotation.inverse() * chain.gravity,
+            dh_form,
         }
     }
 
@@ -122,6 +131,19 @@ pub(crate) fn joint_transform(j: &FastJoint, qi: f64) -> (Matrix3<f64>, Vector3<
         (r, j.pos_o)
     } else {
         (j.rot_o * axis_rotation(&j.axis, v), j.pos_o)
+    }
+}
+
+/// [`joint_transform`] of a joint in D-H form (`twist` set, axis = body z):
+/// the same transform, with the rotation as a [`DhRotation`].
+#[inline(always)]
+pub(crate) fn dh_transform(j: &FastJoint, twist: Twist, qi: f64) -> (DhRotation, Vector3<f64>) {
+    let v = qi + j.offset;
+    if j.prismatic {
+        (DhRotation { twist, c: 1.0, s: 0.0 }, j.pos_o + j.rot_o * (j.axis * v))
+    } else {
+        let (s, c) = crate::trig::sin_cos(v);
+        (DhRotation { twist, c, s }, j.pos_o)
     }
 }
 

@@ -10,6 +10,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::joint_rotation::JointRotation;
 use crate::rnea::FastJoint;
 
 /// A rigid body's spatial inertia about a body origin, by its ten
@@ -50,24 +51,15 @@ impl RigidInertia {
     }
 
     /// `Xᵀ I X` for the transform of (R, p).
-    #[inline]
-    pub fn to_parent(&self, r: &Matrix3<f64>, p: &Vector3<f64>) -> Self {
-        let h1 = r * self.h;
+    #[inline(always)]
+    pub fn to_parent(&self, r: &impl JointRotation, p: &Vector3<f64>) -> Self {
+        let h1 = r.rotate(&self.h);
         let ph = p * h1.transpose();
         let pp = p * p.transpose();
         let diag = 2.0 * p.dot(&h1) + self.m * p.norm_squared();
-        let a = rotate_symmetric(r, &self.a) - ph - ph.transpose() - pp * self.m + Matrix3::from_diagonal_element(diag);
+        let a = r.rotate_symmetric(&self.a) - ph - ph.transpose() - pp * self.m + Matrix3::from_diagonal_element(diag);
         Self { m: self.m, h: h1 + p * self.m, a }
     }
-}
-
-/// `R S Rᵀ` for a symmetric S: six entries computed, three mirrored.
-#[inline]
-fn rotate_symmetric(r: &Matrix3<f64>, s: &Matrix3<f64>) -> Matrix3<f64> {
-    let t = r * s;
-    let e = |i: usize, j: usize| t[(i, 0)] * r[(j, 0)] + t[(i, 1)] * r[(j, 1)] + t[(i, 2)] * r[(j, 2)];
-    let (m00, m01, m02, m11, m12, m22) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
-    Matrix3::new(m00, m01, m02, m01, m11, m12, m02, m12, m22)
 }
 
 /// Spatial motion cross product `v ×m m` for `v = [ω; vl]`, `m = [mw; ml]`.
@@ -85,9 +77,9 @@ pub fn cross_force(w: &Vector3<f64>, vl: &Vector3<f64>, n: &Vector3<f64>, fl: &V
 /// `Xᵀ f` for the transform of (R, p): a force `[n; f]` on the body, seen
 /// from the parent: `[R n + p × (R f); R f]`.
 #[inline]
-pub fn force_to_parent(r: &Matrix3<f64>, p: &Vector3<f64>, n: &Vector3<f64>, f: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let rf = r * f;
-    (r * n + p.cross(&rf), rf)
+pub fn force_to_parent(r: &impl JointRotation, p: &Vector3<f64>, n: &Vector3<f64>, f: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let rf = r.rotate(f);
+    (r.rotate(n) + p.cross(&rf), rf)
 }
 
 /// `S_jᵀ F`: the joint's share of the force `[n; f]` (n·axis revolute, f·axis prismatic).
