@@ -84,12 +84,13 @@ fn dispatch<F: JointFrame>(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], q
 /// [`forward_dynamics`] with arrays of `D ≥ dof` bodies, in the joint-frame convention `F`.
 #[inline(always)]
 fn kernel<const D: usize, F: JointFrame>(fc: &FastChain, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) -> bool {
+    // (A constant n = D, unrolling every loop, measured slower.)
     let n = fc.dof();
+    let joints = &fc.joints;
     let z = Vector3::zeros();
-    let (r0, p0) = F::transform(&fc.joints[0], 0.0);
-    let mut rot = [r0; D];
-    let mut pos = [p0; D];
-    for (i, (j, &qi)) in fc.joints.iter().zip(q).enumerate().take(D) {
+    let mut rot = [F::Rotation::IDENTITY; D];
+    let mut pos = [z; D];
+    for (i, (j, &qi)) in joints.iter().zip(q).enumerate() {
         (rot[i], pos[i]) = F::transform(j, qi);
     }
     let mut cw = [z; D];
@@ -99,7 +100,7 @@ fn kernel<const D: usize, F: JointFrame>(fc: &FastChain, q: &[f64], qd: &[f64], 
     // Pass 1 (root to tip): velocities, velocity-product accelerations, bias forces.
     let (mut pw, mut pl) = (z, z);
     for i in 0..n {
-        let j = &fc.joints[i];
+        let j = &joints[i];
         let (r, p) = (&rot[i], &pos[i]);
         // X v_parent = [E ω; E (v − p × ω)].
         let mut w = r.rotate_back(&pw);
@@ -168,7 +169,7 @@ fn kernel<const D: usize, F: JointFrame>(fc: &FastChain, q: &[f64], qd: &[f64], 
     // Pass 3 (root to tip): accelerations. The base accelerates at −g.
     let (mut aw, mut al) = (z, -fc.gravity_j0);
     for i in 0..n {
-        let j = &fc.joints[i];
+        let j = &joints[i];
         let (r, p) = (&rot[i], &pos[i]);
         let w = r.rotate_back(&aw) + cw[i];
         let v = r.rotate_back(&(al - p.cross(&aw))) + cl[i];

@@ -12,6 +12,8 @@ use nalgebra::{Matrix3, Vector3};
 
 /// What the spatial transforms need of a joint rotation.
 pub trait JointRotation: Copy {
+    /// No rotation.
+    const IDENTITY: Self;
     /// `R x`.
     fn rotate(&self, x: &Vector3<f64>) -> Vector3<f64>;
     /// `Rᵀ x`.
@@ -21,6 +23,8 @@ pub trait JointRotation: Copy {
 }
 
 impl JointRotation for Matrix3<f64> {
+    const IDENTITY: Self = Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+
     #[inline(always)]
     fn rotate(&self, x: &Vector3<f64>) -> Vector3<f64> {
         self * x
@@ -73,6 +77,8 @@ pub struct DhRotation {
 }
 
 impl JointRotation for DhRotation {
+    const IDENTITY: Self = Self { twist: Twist { c: 1.0, s: 0.0 }, c: 1.0, s: 0.0 };
+
     #[inline(always)]
     fn rotate(&self, x: &Vector3<f64>) -> Vector3<f64> {
         let (y0, y1) = (self.c * x.x - self.s * x.y, self.s * x.x + self.c * x.y);

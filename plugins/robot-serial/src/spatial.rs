@@ -54,11 +54,13 @@ impl RigidInertia {
     #[inline(always)]
     pub fn to_parent(&self, r: &impl JointRotation, p: &Vector3<f64>) -> Self {
         let h1 = r.rotate(&self.h);
-        let ph = p * h1.transpose();
-        let pp = p * p.transpose();
+        let a1 = r.rotate_symmetric(&self.a);
         let diag = 2.0 * p.dot(&h1) + self.m * p.norm_squared();
-        let a = r.rotate_symmetric(&self.a) - ph - ph.transpose() - pp * self.m + Matrix3::from_diagonal_element(diag);
-        Self { m: self.m, h: h1 + p * self.m, a }
+        // The six distinct entries of the symmetric result.
+        let e = |i: usize, j: usize| a1[(i, j)] - (h1[i] * p[j] + p[i] * h1[j]) - self.m * p[i] * p[j];
+        let (a00, a11, a22) = (e(0, 0) + diag, e(1, 1) + diag, e(2, 2) + diag);
+        let (a01, a02, a12) = (e(0, 1), e(0, 2), e(1, 2));
+        Self { m: self.m, h: h1 + p * self.m, a: Matrix3::new(a00, a01, a02, a01, a11, a12, a02, a12, a22) }
     }
 }
 
