@@ -1,6 +1,10 @@
 //! `sin` and `cos` of a joint angle together, inline: the forward
 //! dynamics evaluates five of them per call, and the library's `sincos`
-//! (a call, ≈ 14 ns here) was an eighth of the call.
+//! (a call, ≈ 14 ns here) was an eighth of the call. Used by the D-H
+//! forward-dynamics kernel (its AVX2 build overlaps the two polynomials);
+//! in the plain x86-64 build of the FK, IK and RNE the library call
+//! measured faster (path coefficients 450 → 483 ns, IK 1.66 → 1.82 µs with
+//! this function), so those keep it.
 //!
 //! Reduction by π/2 in two parts (Cody–Waite): `π/2 = P1 + P2 + O(2⁻⁸⁶)`
 //! with P1 of 33 significant bits, so `k·P1` is exact for |k| < 2²⁰ and the
@@ -23,7 +27,10 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if !(x.abs() <= REDUCED_RANGE) {
         return x.sin_cos();
     }
-    let k = (x * std::f64::consts::FRAC_2_PI).round();
+    // Round to nearest by adding and removing 1.5·2⁵² (exact for |k| < 2⁵¹):
+    // `f64::round` is a library call on x86-64 without SSE4.1.
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let k = (x * std::f64::consts::FRAC_2_PI + SHIFT) - SHIFT;
     let r = (x - k * P1) - k * P2;
     let r2 = r * r;
     // sin r = r Σ (−1)ⁿ r²ⁿ/(2n+1)!,  cos r = Σ (−1)ⁿ r²ⁿ/(2n)!  (Horner in r²).
