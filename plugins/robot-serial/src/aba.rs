@@ -238,6 +238,13 @@ mod tests {
     }
 
     #[test]
+    fn aba_in_the_dh_frame_equals_crba_and_cholesky_with_a_prismatic_joint() {
+        let fc = crate::rnea::tests::chain_with_rotors(crate::rnea::tests::DH_MIXED);
+        assert!(fc.dh_form);
+        agree(&fc, 13, 500);
+    }
+
+    #[test]
     fn aba_equals_crba_and_cholesky_on_the_shipped_robots() {
         let root = crate::plugin::repo_assets_root();
         for id in ["scorbot-er7", "ur5"] {

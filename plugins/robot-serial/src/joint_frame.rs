@@ -26,6 +26,8 @@ pub trait JointFrame {
     fn project(j: &FastJoint, n: &Vector3<f64>, f: &Vector3<f64>) -> f64;
     /// `I S` for a rigid inertia.
     fn times_axis(ic: &RigidInertia, j: &FastJoint) -> (Vector3<f64>, Vector3<f64>);
+    /// `w × (a x)`, a = the joint axis.
+    fn cross_axis(j: &FastJoint, w: &Vector3<f64>, x: f64) -> Vector3<f64>;
     /// The velocity-product acceleration `v ×m S q̇` of a body moving at `[ω; v]`.
     fn velocity_product(j: &FastJoint, w: &Vector3<f64>, v: &Vector3<f64>, qd: f64) -> (Vector3<f64>, Vector3<f64>);
 }
@@ -54,6 +56,11 @@ impl JointFrame for GeneralFrame {
     #[inline(always)]
     fn times_axis(ic: &RigidInertia, j: &FastJoint) -> (Vector3<f64>, Vector3<f64>) {
         crate::spatial::rigid_times_axis(ic, j)
+    }
+
+    #[inline(always)]
+    fn cross_axis(j: &FastJoint, w: &Vector3<f64>, x: f64) -> Vector3<f64> {
+        w.cross(&j.axis) * x
     }
 
     #[inline(always)]
@@ -99,6 +106,11 @@ impl JointFrame for DhFrame {
         } else {
             (ic.a.column(2).into_owned(), Vector3::new(-ic.h.y, ic.h.x, 0.0))
         }
+    }
+
+    #[inline(always)]
+    fn cross_axis(_: &FastJoint, w: &Vector3<f64>, x: f64) -> Vector3<f64> {
+        cross_z(w, x)
     }
 
     #[inline(always)]

@@ -15,7 +15,8 @@ use rpar_sdk::Friction;
 use rpar_sdk::robot::sgn;
 
 use crate::chain::{Chain, JointKind, MAX_DOF};
-use crate::joint_rotation::{DhRotation, Twist};
+use crate::joint_frame::{DhFrame, GeneralFrame, JointFrame};
+use crate::joint_rotation::{DhRotation, JointRotation, Twist};
 
 /// Per-joint constants pre-extracted from the [`Chain`] for the hot loops.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -251,12 +252,37 @@ pub fn path_coefficients(
     g: &mut [f64],
     v: &mut [f64],
 ) {
+    if fc.dh_form {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { path_coefficients_dh_avx2(fc, q, dq, ddq, m, c, g, v) };
+        }
+        path_coefficients_in::<DhFrame>(fc, q, dq, ddq, m, c, g, v)
+    } else {
+        path_coefficients_in::<GeneralFrame>(fc, q, dq, ddq, m, c, g, v)
+    }
+}
+
+/// [`path_coefficients`] of a D-H chain compiled for AVX2 (the same IEEE
+/// operations, wider registers).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn path_coefficients_dh_avx2(fc: &FastChain, q: &[f64], dq: &[f64], ddq: &[f64], m: &mut [f64], c: &mut [f64], g: &mut [f64], v: &mut [f64]) {
+    path_coefficients_in::<DhFrame>(fc, q, dq, ddq, m, c, g, v)
+}
+
+/// [`path_coefficients`] in the joint-frame convention `F`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn path_coefficients_in<F: JointFrame>(fc: &FastChain, q: &[f64], dq: &[f64], ddq: &[f64], m: &mut [f64], c: &mut [f64], g: &mut [f64], v: &mut [f64]) {
     // Fixed-size scratch sized to the chain (most arms have ≤ 8 joints).
     match fc.dof() {
-        0..=4 => path_coefficients_kernel::<4>(fc, q, dq, ddq, m, c, g, v),
-        5..=6 => path_coefficients_kernel::<6>(fc, q, dq, ddq, m, c, g, v),
-        7..=8 => path_coefficients_kernel::<8>(fc, q, dq, ddq, m, c, g, v),
-        _ => path_coefficients_kernel::<MAX_DOF>(fc, q, dq, ddq, m, c, g, v),
+        0..=4 => path_coefficients_kernel::<4, F>(fc, q, dq, ddq, m, c, g, v),
+        5..=6 => path_coefficients_kernel::<6, F>(fc, q, dq, ddq, m, c, g, v),
+        7..=8 => path_coefficients_kernel::<8, F>(fc, q, dq, ddq, m, c, g, v),
+        _ => path_coefficients_kernel::<MAX_DOF, F>(fc, q, dq, ddq, m, c, g, v),
     }
 }
 
@@ -269,7 +295,7 @@ struct Wrench {
 
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn path_coefficients_kernel<const D: usize>(
+fn path_coefficients_kernel<const D: usize, F: JointFrame>(
     fc: &FastChain,
     q: &[f64],
     dq: &[f64],
@@ -282,7 +308,7 @@ fn path_coefficients_kernel<const D: usize>(
     let n = fc.dof();
     debug_assert!(n <= D);
     let zero = Vector3::zeros();
-    let mut rot = [Matrix3::zeros(); D];
+    let mut rot = [F::Rotation::IDENTITY; D];
     let mut pos = [zero; D];
     let w0 = Wrench { f: zero, n: zero };
     let (mut wc, mut wm, mut wg) = ([w0; D], [w0; D], [w0; D]);
@@ -293,24 +319,24 @@ fn path_coefficients_kernel<const D: usize>(
     // g: q̇ = q̈ = 0 (ω = ω̇ = 0), base acceleration −g.
     let mut ag = -fc.gravity_j0;
     for (i, j) in fc.joints.iter().enumerate().take(n) {
-        let (r, p) = joint_transform(j, q[i]);
+        let (r, p) = F::transform(j, q[i]);
         rot[i] = r;
         pos[i] = p;
-        let rt = r.transpose();
-        let z = j.axis;
         let (qd, qdd) = (dq[i], ddq[i]);
         // c channel (as in rnea_kin).
         let a_par = ap + dwp.cross(&p) + wp.cross(&wp.cross(&p));
-        let w_in = rt * wp;
+        let w_in = r.rotate_back(&wp);
         let (wi, dwi, ai);
         if j.prismatic {
+            let (_, slide) = F::along_axis(j, qdd);
             wi = w_in;
-            dwi = rt * dwp;
-            ai = rt * a_par + wi.cross(&z) * (2.0 * qd) + z * qdd;
+            dwi = r.rotate_back(&dwp);
+            ai = r.rotate_back(&a_par) + F::cross_axis(j, &wi, 2.0 * qd) + slide;
         } else {
-            wi = w_in + z * qd;
-            dwi = rt * dwp + z * qdd + w_in.cross(&z) * qd;
-            ai = rt * a_par;
+            let ((turn, _), (turn_dd, _)) = (F::along_axis(j, qd), F::along_axis(j, qdd));
+            wi = w_in + turn;
+            dwi = r.rotate_back(&dwp) + turn_dd + F::cross_axis(j, &w_in, qd);
+            ai = r.rotate_back(&a_par);
         }
         let ac = ai + dwi.cross(&j.com) + wi.cross(&wi.cross(&j.com));
         let fi = ac * j.mass;
@@ -321,20 +347,15 @@ fn path_coefficients_kernel<const D: usize>(
         ap = ai;
         // m channel: ω = 0.
         let am_par = am + dwm.cross(&p);
-        let (dwmi, ami);
-        if j.prismatic {
-            dwmi = rt * dwm;
-            ami = rt * am_par + z * qd;
-        } else {
-            dwmi = rt * dwm + z * qd;
-            ami = rt * am_par;
-        }
+        let (sw, sl) = F::along_axis(j, qd);
+        let dwmi = r.rotate_back(&dwm) + sw;
+        let ami = r.rotate_back(&am_par) + sl;
         let fmi = (ami + dwmi.cross(&j.com)) * j.mass;
         wm[i] = Wrench { f: fmi, n: j.inertia * dwmi + j.com.cross(&fmi) };
         dwm = dwmi;
         am = ami;
         // g channel: only the (gravity) acceleration propagates.
-        ag = rt * ag;
+        ag = r.rotate_back(&ag);
         let fgi = ag * j.mass;
         wg[i] = Wrench { f: fgi, n: j.com.cross(&fgi) };
     }
@@ -344,16 +365,16 @@ fn path_coefficients_kernel<const D: usize>(
         if i + 1 < n {
             let (r, p) = (&rot[i + 1], &pos[i + 1]);
             for (w, child) in [(&mut wc[i], &cc), (&mut wm[i], &cm), (&mut wg[i], &cg)] {
-                let fr = r * child.f;
+                let fr = r.rotate(&child.f);
                 w.f += fr;
-                w.n += r * child.n + p.cross(&fr);
+                w.n += r.rotate(&child.n) + p.cross(&fr);
             }
         }
         cc = wc[i];
         cm = wm[i];
         cg = wg[i];
         let j = &fc.joints[i];
-        let along = |w: &Wrench| if j.prismatic { j.axis.dot(&w.f) } else { j.axis.dot(&w.n) };
+        let along = |w: &Wrench| F::project(j, &w.n, &w.f);
         m[i] = along(&cm) + j.rotor * dq[i];
         c[i] = along(&cc) + j.rotor * ddq[i];
         g[i] = along(&cg) + j.friction.coulomb * sgn(dq[i]);
@@ -409,15 +430,43 @@ pub(crate) mod tests {
         [m, c, g, v]
     }
 
-    #[test]
-    fn fused_path_coefficients_match_three_rne_passes() {
-        let mut chain = crate::urdf::parse_urdf(MIXED, "mixed.urdf", None).expect("urdf");
+    /// `MIXED` in D-H form: every origin twisted about x only, every axis
+    /// (the prismatic one too) along body z.
+    pub(crate) const DH_MIXED: &str = r#"<?xml version="1.0"?>
+<robot name="dh-mixed">
+  <link name="base"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.1" rpy="0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="1"/><dynamics damping="0.3" friction="0.7"/></joint>
+  <link name="l1"><inertial><origin xyz="0.02 0.01 0.1" rpy="0 0 0"/><mass value="2.0"/>
+    <inertia ixx="0.03" ixy="0.001" ixz="0.0" iyy="0.02" iyz="0.002" izz="0.01"/></inertial></link>
+  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.05 -0.03 0.2" rpy="-1.5707963267948966 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-0.5" upper="0.5" effort="50" velocity="0.5"/><dynamics damping="1.5" friction="0.2"/></joint>
+  <link name="l2"><inertial><origin xyz="0.1 -0.02 0.03" rpy="0 0 0"/><mass value="1.5"/>
+    <inertia ixx="0.01" ixy="0.0" ixz="0.001" iyy="0.015" iyz="0.0" izz="0.012"/></inertial></link>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.2 0.01 0" rpy="0.7 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
+  <link name="l3"><inertial><origin xyz="0.08 0.0 -0.01" rpy="0 0 0"/><mass value="0.9"/>
+    <inertia ixx="0.004" ixy="0.0" ixz="0.0" iyy="0.006" iyz="0.0" izz="0.005"/></inertial></link>
+  <joint name="j4" type="revolute"><parent link="l3"/><child link="l4"/>
+    <origin xyz="0.15 0 0" rpy="1.5707963267948966 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
+  <link name="l4"><inertial><origin xyz="0.0 0.03 0.02" rpy="0 0 0"/><mass value="0.4"/>
+    <inertia ixx="0.001" ixy="0.0" ixz="0.0" iyy="0.001" iyz="0.0" izz="0.002"/></inertial></link>
+</robot>"#;
+
+    /// `urdf` parsed, with rotor inertias on every joint.
+    pub(crate) fn chain_with_rotors(urdf: &str) -> FastChain {
+        let mut chain = crate::urdf::parse_urdf(urdf, "test.urdf", None).expect("urdf");
         for (i, e) in chain.elements.iter_mut().enumerate() {
             e.rotor_inertia = 0.01 * (i as f64 + 1.0);
         }
-        let fc = FastChain::new(&chain);
-        assert_eq!(fc.dof(), 4);
-        assert!(fc.joints.iter().any(|j| j.prismatic) && fc.joints.iter().any(|j| !j.axis_is_z && !j.prismatic));
+        FastChain::new(&chain)
+    }
+
+    fn fused_matches_three_passes(fc: &FastChain) {
         let mut seed = 7u64;
         let mut rnd = || {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -427,15 +476,31 @@ pub(crate) mod tests {
             let q: Vec<f64> = (0..4).map(|_| 2.0 * rnd()).collect();
             let dq: Vec<f64> = (0..4).map(|_| rnd()).collect();
             let ddq: Vec<f64> = (0..4).map(|_| 3.0 * rnd()).collect();
-            let want = three_passes(&fc, &q, &dq, &ddq);
+            let want = three_passes(fc, &q, &dq, &ddq);
             let mut got = [vec![0.0; 4], vec![0.0; 4], vec![0.0; 4], vec![0.0; 4]];
             let [m, c, g, v] = &mut got;
-            path_coefficients(&fc, &q, &dq, &ddq, m, c, g, v);
+            path_coefficients(fc, &q, &dq, &ddq, m, c, g, v);
             for (w, o) in want.iter().zip(&got) {
                 for (a, b) in w.iter().zip(o) {
                     assert!((a - b).abs() <= 1e-13 * (1.0 + a.abs()), "{w:?} vs {o:?}");
                 }
             }
         }
+    }
+
+    #[test]
+    fn fused_path_coefficients_match_three_rne_passes() {
+        let fc = chain_with_rotors(MIXED);
+        assert_eq!(fc.dof(), 4);
+        assert!(fc.joints.iter().any(|j| j.prismatic) && fc.joints.iter().any(|j| !j.axis_is_z && !j.prismatic));
+        assert!(!fc.dh_form);
+        fused_matches_three_passes(&fc);
+    }
+
+    #[test]
+    fn fused_path_coefficients_in_the_dh_frame_match_three_rne_passes() {
+        let fc = chain_with_rotors(DH_MIXED);
+        assert!(fc.dh_form && fc.joints.iter().any(|j| j.prismatic));
+        fused_matches_three_passes(&fc);
     }
 }
