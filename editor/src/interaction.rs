@@ -51,6 +51,9 @@ pub struct ProbeState {
     pub pose: Option<TrackedPose>,
     /// Tracker status, or `None` without a tracker.
     pub status: Option<TrackerStatus>,
+    /// The standard deviation (m) of the measured tip behind `pose`, when
+    /// the tracker estimates one ([`rpar_sdk::Measurement::tip_sigma_m`]).
+    pub tip_sigma_m: Option<f64>,
 }
 
 /// What the mode said about the last events, for the workflow panel.
@@ -209,6 +212,8 @@ struct Polled {
     registration: Option<rpar_sdk::Pose>,
     setup: Option<rpar_sdk::setup::SetupProgress>,
     rate_hz: f64,
+    /// The tip σ of the measurement behind a fresh pose.
+    tip_sigma_m: Option<f64>,
 }
 
 /// The times (s) of the fresh poses of the last second: the tracker's rate.
@@ -232,8 +237,15 @@ impl RateMeter {
 
 fn poll_once(tracker: &mut dyn rpar_sdk::Tracker, now: f64, meter: &mut RateMeter) -> Polled {
     let pose = tracker.poll(now);
-    let rate_hz = meter.record(matches!(&pose, Ok(Some(p)) if !p.stale), now);
-    Polled { pose, status: tracker.status(), view: tracker.camera_view(), registration: tracker.registration(), setup: tracker.setup_progress(), rate_hz }
+    let fresh = matches!(&pose, Ok(Some(p)) if !p.stale);
+    let rate_hz = meter.record(fresh, now);
+    let tip_sigma_m = if fresh { measured_tip_sigma(tracker.last_measurement()) } else { None };
+    Polled { pose, status: tracker.status(), view: tracker.camera_view(), registration: tracker.registration(), setup: tracker.setup_progress(), rate_hz, tip_sigma_m }
+}
+
+/// The tip σ of a measurement that found the probe, if it is a usable number.
+fn measured_tip_sigma(m: Option<rpar_sdk::Measurement>) -> Option<f64> {
+    m.filter(|m| m.found).and_then(|m| m.tip_sigma_m).filter(|s| s.is_finite() && *s >= 0.0)
 }
 
 /// The background poller: the newest result waits in `latest` until the
@@ -279,6 +291,7 @@ fn start_worker(providers: &Providers, hz: u32) -> Option<TrackerWorker> {
                         registration: None,
                         setup: None,
                         rate_hz: 0.0,
+                        tip_sigma_m: None,
                     },
                 }
             };
@@ -351,6 +364,7 @@ fn poll_tracker(
             let same = probe.pose.as_ref().is_some_and(|p| p.tip == pose.tip && p.stale == pose.stale);
             if !same {
                 probe.pose = Some(pose);
+                probe.tip_sigma_m = polled.tip_sigma_m;
             }
         }
         Ok(Some(_)) => warn!("tracker returned a non-finite pose; ignored"),
@@ -527,6 +541,26 @@ mod tests {
         }
         assert!((hz - 31.0).abs() <= 1.0, "{hz}");
         assert_eq!(meter.record(false, 90.0 / 30.0 + 5.0), 0.0);
+    }
+
+    #[test]
+    fn only_a_found_measurement_with_a_usable_sigma_is_shown() {
+        let m = |found, tip_sigma_m| rpar_sdk::Measurement {
+            found,
+            position: None,
+            quaternion: None,
+            tip: None,
+            markers: Vec::new(),
+            reprojection_px: None,
+            tip_sigma_m,
+            solve_us: 0,
+        };
+        assert_eq!(measured_tip_sigma(Some(m(true, Some(0.0011)))), Some(0.0011));
+        assert_eq!(measured_tip_sigma(Some(m(false, Some(0.0011)))), None, "no probe, no σ");
+        assert_eq!(measured_tip_sigma(Some(m(true, Some(f64::NAN)))), None);
+        assert_eq!(measured_tip_sigma(Some(m(true, Some(-1.0)))), None);
+        assert_eq!(measured_tip_sigma(Some(m(true, None))), None);
+        assert_eq!(measured_tip_sigma(None), None);
     }
 
     /// Two steps: record points on Primary, Confirm moves on; Delete is refused.

@@ -201,7 +201,9 @@ pub fn probe_line(probe: &ProbeState) -> String {
         (Some(_), Some(p)) if p.stale => "probe pose stale".to_owned(),
         (Some(_), Some(p)) => {
             let t = p.tip.translation();
-            format!("probe tip ({:.0}, {:.0}, {:.0}) mm, confidence {:.2}", t.x * 1e3, t.y * 1e3, t.z * 1e3, p.confidence)
+            // The measurement's own 1σ, when the tracker estimates it.
+            let sigma = probe.tip_sigma_m.map(|s| format!(" ± {:.1}", s * 1e3)).unwrap_or_default();
+            format!("probe tip ({:.0}, {:.0}, {:.0}){sigma} mm, confidence {:.2}", t.x * 1e3, t.y * 1e3, t.z * 1e3, p.confidence)
         }
         (Some(_), None) => "waiting for the probe".to_owned(),
     }
@@ -350,6 +352,21 @@ mod tests {
         for (action, _) in ACTION_BUTTONS {
             assert!(key_of(action).is_some(), "{action} has a button but no key");
         }
+    }
+
+    #[test]
+    fn the_probe_line_states_the_tip_sigma_when_the_tracker_measures_one() {
+        use rpar_sdk::{Frame, Pose, TrackedPose};
+        let pose = TrackedPose {
+            stamp: 1.0,
+            tip: Pose::new(Frame::Base, Frame::Tip, nalgebra::Isometry3::translation(0.4, -0.05, 0.3)),
+            confidence: 0.93,
+            stale: false,
+        };
+        let mut probe = ProbeState { pose: Some(pose), status: Some(TrackerStatus::Tracking), tip_sigma_m: Some(0.00124) };
+        assert_eq!(probe_line(&probe), "probe tip (400, -50, 300) ± 1.2 mm, confidence 0.93");
+        probe.tip_sigma_m = None;
+        assert_eq!(probe_line(&probe), "probe tip (400, -50, 300) mm, confidence 0.93");
     }
 
     #[test]
