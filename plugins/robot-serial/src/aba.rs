@@ -239,7 +239,7 @@ mod tests {
 
     #[test]
     fn aba_in_the_dh_frame_equals_crba_and_cholesky_with_a_prismatic_joint() {
-        let fc = crate::rnea::tests::chain_with_rotors(crate::rnea::tests::DH_MIXED);
+        let fc = crate::rnea::tests::chain_with_rotors(&crate::rnea::tests::dh_mixed());
         assert!(fc.dh_form);
         agree(&fc, 13, 500);
     }

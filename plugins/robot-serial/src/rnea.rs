@@ -431,31 +431,14 @@ pub(crate) mod tests {
     }
 
     /// `MIXED` in D-H form: every origin twisted about x only, every axis
-    /// (the prismatic one too) along body z.
-    pub(crate) const DH_MIXED: &str = r#"<?xml version="1.0"?>
-<robot name="dh-mixed">
-  <link name="base"/>
-  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
-    <origin xyz="0 0 0.1" rpy="0 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="-3" upper="3" effort="10" velocity="1"/><dynamics damping="0.3" friction="0.7"/></joint>
-  <link name="l1"><inertial><origin xyz="0.02 0.01 0.1" rpy="0 0 0"/><mass value="2.0"/>
-    <inertia ixx="0.03" ixy="0.001" ixz="0.0" iyy="0.02" iyz="0.002" izz="0.01"/></inertial></link>
-  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/>
-    <origin xyz="0.05 -0.03 0.2" rpy="-1.5707963267948966 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="-0.5" upper="0.5" effort="50" velocity="0.5"/><dynamics damping="1.5" friction="0.2"/></joint>
-  <link name="l2"><inertial><origin xyz="0.1 -0.02 0.03" rpy="0 0 0"/><mass value="1.5"/>
-    <inertia ixx="0.01" ixy="0.0" ixz="0.001" iyy="0.015" iyz="0.0" izz="0.012"/></inertial></link>
-  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
-    <origin xyz="0.2 0.01 0" rpy="0.7 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
-  <link name="l3"><inertial><origin xyz="0.08 0.0 -0.01" rpy="0 0 0"/><mass value="0.9"/>
-    <inertia ixx="0.004" ixy="0.0" ixz="0.0" iyy="0.006" iyz="0.0" izz="0.005"/></inertial></link>
-  <joint name="j4" type="revolute"><parent link="l3"/><child link="l4"/>
-    <origin xyz="0.15 0 0" rpy="1.5707963267948966 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
-  <link name="l4"><inertial><origin xyz="0.0 0.03 0.02" rpy="0 0 0"/><mass value="0.4"/>
-    <inertia ixx="0.001" ixy="0.0" ixz="0.0" iyy="0.001" iyz="0.0" izz="0.002"/></inertial></link>
-</robot>"#;
+    /// (the prismatic one too) along body z; the same links.
+    pub(crate) fn dh_mixed() -> String {
+        let dh = MIXED
+            .replace(r#"rpy="0.3 -0.2 0.1"/><axis xyz="0.6 0 0.8"/>"#, r#"rpy="-1.5707963267948966 0 0"/><axis xyz="0 0 1"/>"#)
+            .replace(r#"rpy="-1.2 0.4 0.0"/><axis xyz="0.0 0.6 -0.8"/>"#, r#"rpy="0.7 0 0"/><axis xyz="0 0 1"/>"#);
+        assert_ne!(dh, MIXED);
+        dh
+    }
 
     /// `urdf` parsed, with rotor inertias on every joint.
     pub(crate) fn chain_with_rotors(urdf: &str) -> FastChain {
@@ -499,7 +482,7 @@ pub(crate) mod tests {
 
     #[test]
     fn fused_path_coefficients_in_the_dh_frame_match_three_rne_passes() {
-        let fc = chain_with_rotors(DH_MIXED);
+        let fc = chain_with_rotors(&dh_mixed());
         assert!(fc.dh_form && fc.joints.iter().any(|j| j.prismatic));
         fused_matches_three_passes(&fc);
     }
