@@ -125,7 +125,7 @@ fn kernel<const D: usize, F: JointFrame>(fc: &FastChain, q: &[f64], qd: &[f64], 
     let (mut yn, mut yf, mut inv_d) = ([z; D], [z; D], [0.0; D]);
     let mut composite = RigidInertia::ZERO;
     for i in (0..n).rev() {
-        let j = &fc.joints[i];
+        let j = &joints[i];
         composite = body_inertia(j).plus(&composite);
         // U = I^A S, D = Sᵀ U + rotor, u = τ − friction − Sᵀ p^A.
         let (mut uwi, mut uli) = F::times_axis(&composite, j);
