@@ -468,6 +468,22 @@ pub(crate) mod tests {
                     assert!((a - b).abs() <= 1e-13 * (1.0 + a.abs()), "{w:?} vs {o:?}");
                 }
             }
+            if fc.dh_form {
+                // The plain D-H build (CPUs without AVX2) and the AVX2 one round alike.
+                let mut plain = [vec![0.0; 4], vec![0.0; 4], vec![0.0; 4], vec![0.0; 4]];
+                let [m, c, g, v] = &mut plain;
+                path_coefficients_in::<DhFrame>(fc, &q, &dq, &ddq, m, c, g, v);
+                let bits = |t: &[Vec<f64>; 4]| t.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    let mut wide = [vec![0.0; 4], vec![0.0; 4], vec![0.0; 4], vec![0.0; 4]];
+                    let [m, c, g, v] = &mut wide;
+                    // SAFETY: the CPU has AVX2 (checked just above).
+                    unsafe { path_coefficients_dh_avx2(fc, &q, &dq, &ddq, m, c, g, v) };
+                    assert_eq!(bits(&wide), bits(&plain), "the AVX2 build rounds as the plain one");
+                }
+                assert_eq!(bits(&plain), bits(&got));
+            }
         }
     }
 

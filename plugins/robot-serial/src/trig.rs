@@ -1,27 +1,31 @@
 //! `sin` and `cos` of a joint angle together, inline: the forward
 //! dynamics evaluates five of them per call, and the library's `sincos`
 //! (a call, ≈ 14 ns here) was an eighth of the call. Used by the D-H
-//! forward-dynamics kernel (its AVX2 build overlaps the two polynomials);
-//! in the plain x86-64 build of the FK, IK and RNE the library call
-//! measured faster (path coefficients 450 → 483 ns, IK 1.66 → 1.82 µs with
-//! this function), so those keep it.
+//! kernels (forward dynamics, path coefficients), where their AVX2 build
+//! overlaps the two polynomials; their plain build (CPUs without AVX2) uses
+//! it too. In the general-frame joint transform and the FK/IK of the plain
+//! x86-64 build it measured slower than the library call (path coefficients
+//! 450 → 483 ns, IK 1.66 → 1.82 µs when tried there), so those keep libm.
 //!
-//! Reduction by π/2 in two parts (Cody–Waite): `π/2 = P1 + P2 + O(2⁻⁸⁶)`
-//! with P1 of 33 significant bits, so `k·P1` is exact for |k| < 2²⁰ and the
-//! reduced angle is off by at most |k|·2⁻⁸⁶ rad. On |r| ≤ π/4 the Taylor
-//! polynomials to r¹⁵ (sin) and r¹⁶ (cos) truncate below 7·10⁻¹⁷, under
-//! half an ulp of the result. Outside |x| ≤ [`REDUCED_RANGE`] (and for NaN,
-//! ±∞) the library call.
+//! Reduction by π/2 in two parts (Cody–Waite): `π/2 = P1 + P2 + 3.5·10⁻²⁷`
+//! with P1 of at most 33 significant bits, so `k·P1` is exact for |k| < 2²⁰
+//! and the reduced angle is off by at most |k|·3.5·10⁻²⁷ rad. On |r| ≤ π/4
+//! the Taylor polynomials to r¹⁵ (sin) and r¹⁶ (cos) truncate below
+//! 7·10⁻¹⁷. The result is within 2.5·10⁻¹⁶ of the library's in absolute
+//! terms; near a zero of sin or cos (x ≈ kπ/2) that is many ulps of the tiny
+//! result (cos(π/2 as f64) is 6.1232339954e-17 against libm's
+//! 6.1232339957e-17), which no dynamics term can tell. Outside
+//! |x| ≤ [`REDUCED_RANGE`] (and for NaN, ±∞) the library call.
 
 /// Beyond this |x| (rad) the library's `sin_cos` is used.
 pub const REDUCED_RANGE: f64 = 524_288.0; // 2^19 rad: |k| < 2^19·2/π < 2^20
 
-/// π/2 to 33 significant bits.
+/// π/2 truncated to 33 bits (the last two are zero).
 const P1: f64 = 1.570_796_326_734_125_6;
 /// π/2 − P1 to 53 bits.
 const P2: f64 = 6.077_100_506_506_192e-11;
 
-/// `(sin x, cos x)`, within about one ulp of the library's.
+/// `(sin x, cos x)`, within 2.5e-16 (absolute) of the library's.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if !(x.abs() <= REDUCED_RANGE) {
@@ -61,8 +65,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 mod tests {
     use super::*;
 
-    /// Within 2.5e-16 of the library everywhere a joint angle can be (and
-    /// of exact values where they are known).
+    /// Within 2.5e-16 (absolute) of the library everywhere a joint angle can be.
     #[test]
     fn agrees_with_the_library() {
         let mut worst = 0.0f64;
@@ -87,6 +90,7 @@ mod tests {
         }
         assert!(worst <= 2.5e-16, "worst deviation {worst:e}");
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        assert_eq!(sin_cos(-0.0).0.to_bits(), (-0.0f64).to_bits(), "sin(−0) = −0");
         assert!(sin_cos(f64::NAN).0.is_nan() && sin_cos(f64::INFINITY).1.is_nan());
         let big = 1e9;
         assert_eq!(sin_cos(big), big.sin_cos());
