@@ -9,8 +9,11 @@ XVFB := xvfb-run -a -s "-screen 0 1280x1024x24"
 
 .PHONY: deps build run test test-fast samples clippy doc fmt screenshot fuzz study-build study-check check-toppra
 
+# System packages, then the target dir claimed for this clone (a build from a
+# clone at another path is redone here: scripts/claim-target-dir.sh).
 deps:
 	@./scripts/install-deps.sh
+	@./scripts/claim-target-dir.sh
 
 # Built exactly as `make test` builds it (dev-dependencies take part in
 # feature resolution there), so run and test share every compiled crate
