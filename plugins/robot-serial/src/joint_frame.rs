@@ -12,7 +12,7 @@ use nalgebra::Vector3;
 
 use crate::joint_rotation::{DhRotation, JointRotation, Twist};
 use crate::rnea::{FastJoint, dh_transform, joint_transform};
-use crate::spatial::{RigidInertia, cross_motion};
+use crate::spatial::RigidInertia;
 
 /// A joint-frame convention.
 pub trait JointFrame {
@@ -20,16 +20,26 @@ pub trait JointFrame {
     type Rotation: JointRotation;
     /// `(R_i, p_i)` of joint `j` at the joint value `qi`.
     fn transform(j: &FastJoint, qi: f64) -> (Self::Rotation, Vector3<f64>);
+    /// `a x`, a = the joint axis.
+    fn scaled_axis(j: &FastJoint, x: f64) -> Vector3<f64>;
     /// `S x`, as motion `[ω; v]`.
-    fn along_axis(j: &FastJoint, x: f64) -> (Vector3<f64>, Vector3<f64>);
+    #[inline(always)]
+    fn along_axis(j: &FastJoint, x: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let (z, a) = (Vector3::zeros(), Self::scaled_axis(j, x));
+        if j.prismatic { (z, a) } else { (a, z) }
+    }
     /// `Sᵀ F` for the force `[n; f]`.
     fn project(j: &FastJoint, n: &Vector3<f64>, f: &Vector3<f64>) -> f64;
     /// `I S` for a rigid inertia.
     fn times_axis(ic: &RigidInertia, j: &FastJoint) -> (Vector3<f64>, Vector3<f64>);
     /// `w × (a x)`, a = the joint axis.
     fn cross_axis(j: &FastJoint, w: &Vector3<f64>, x: f64) -> Vector3<f64>;
-    /// The velocity-product acceleration `v ×m S q̇` of a body moving at `[ω; v]`.
-    fn velocity_product(j: &FastJoint, w: &Vector3<f64>, v: &Vector3<f64>, qd: f64) -> (Vector3<f64>, Vector3<f64>);
+    /// The velocity-product acceleration `v ×m S q̇` of a body moving at
+    /// `[ω; v]`: `[ω × a q̇; v × a q̇]` (revolute), `[0; ω × a q̇]` (prismatic).
+    #[inline(always)]
+    fn velocity_product(j: &FastJoint, w: &Vector3<f64>, v: &Vector3<f64>, qd: f64) -> (Vector3<f64>, Vector3<f64>) {
+        if j.prismatic { (Vector3::zeros(), Self::cross_axis(j, w, qd)) } else { (Self::cross_axis(j, w, qd), Self::cross_axis(j, v, qd)) }
+    }
 }
 
 /// Any axis and origin: the transform as a matrix.
@@ -44,8 +54,8 @@ impl JointFrame for GeneralFrame {
     }
 
     #[inline(always)]
-    fn along_axis(j: &FastJoint, x: f64) -> (Vector3<f64>, Vector3<f64>) {
-        if j.prismatic { (Vector3::zeros(), j.axis * x) } else { (j.axis * x, Vector3::zeros()) }
+    fn scaled_axis(j: &FastJoint, x: f64) -> Vector3<f64> {
+        j.axis * x
     }
 
     #[inline(always)]
@@ -61,12 +71,6 @@ impl JointFrame for GeneralFrame {
     #[inline(always)]
     fn cross_axis(j: &FastJoint, w: &Vector3<f64>, x: f64) -> Vector3<f64> {
         w.cross(&j.axis) * x
-    }
-
-    #[inline(always)]
-    fn velocity_product(j: &FastJoint, w: &Vector3<f64>, v: &Vector3<f64>, qd: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let (sw, sl) = Self::along_axis(j, qd);
-        cross_motion(w, v, &sw, &sl)
     }
 }
 
@@ -85,13 +89,12 @@ impl JointFrame for DhFrame {
     #[inline(always)]
     fn transform(j: &FastJoint, qi: f64) -> (Self::Rotation, Vector3<f64>) {
         debug_assert!(j.twist.is_some() && j.axis_is_z, "DhFrame on a joint not in D-H form");
-        dh_transform(j, j.twist.unwrap_or(Twist { c: 1.0, s: 0.0 }), qi)
+        dh_transform(j, j.twist.unwrap_or(Twist::NONE), qi)
     }
 
     #[inline(always)]
-    fn along_axis(j: &FastJoint, x: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let (z, a) = (Vector3::zeros(), Vector3::new(0.0, 0.0, x));
-        if j.prismatic { (z, a) } else { (a, z) }
+    fn scaled_axis(_: &FastJoint, x: f64) -> Vector3<f64> {
+        Vector3::new(0.0, 0.0, x)
     }
 
     #[inline(always)]
@@ -111,10 +114,5 @@ impl JointFrame for DhFrame {
     #[inline(always)]
     fn cross_axis(_: &FastJoint, w: &Vector3<f64>, x: f64) -> Vector3<f64> {
         cross_z(w, x)
-    }
-
-    #[inline(always)]
-    fn velocity_product(j: &FastJoint, w: &Vector3<f64>, v: &Vector3<f64>, qd: f64) -> (Vector3<f64>, Vector3<f64>) {
-        if j.prismatic { (Vector3::zeros(), cross_z(w, qd)) } else { (cross_z(w, qd), cross_z(v, qd)) }
     }
 }

@@ -56,6 +56,9 @@ pub struct Twist {
 }
 
 impl Twist {
+    /// α = 0.
+    pub const NONE: Self = Self { c: 1.0, s: 0.0 };
+
     /// The twist of `rot`, if `rot` is a rotation about x (first row and
     /// column exactly e_x, as a D-H origin is built).
     pub fn of(rot: &Matrix3<f64>) -> Option<Self> {
@@ -77,7 +80,7 @@ pub struct DhRotation {
 }
 
 impl JointRotation for DhRotation {
-    const IDENTITY: Self = Self { twist: Twist { c: 1.0, s: 0.0 }, c: 1.0, s: 0.0 };
+    const IDENTITY: Self = Self { twist: Twist::NONE, c: 1.0, s: 0.0 };
 
     #[inline(always)]
     fn rotate(&self, x: &Vector3<f64>) -> Vector3<f64> {
@@ -143,6 +146,6 @@ mod tests {
     fn only_a_rotation_about_x_is_a_twist() {
         let ry = Rotation3::from_axis_angle(&Vector3::y_axis(), 0.5).into_inner();
         assert_eq!(Twist::of(&ry), None);
-        assert_eq!(Twist::of(&Matrix3::identity()), Some(Twist { c: 1.0, s: 0.0 }));
+        assert_eq!(Twist::of(&Matrix3::identity()), Some(Twist::NONE));
     }
 }

@@ -328,14 +328,12 @@ fn path_coefficients_kernel<const D: usize, F: JointFrame>(
         let w_in = r.rotate_back(&wp);
         let (wi, dwi, ai);
         if j.prismatic {
-            let (_, slide) = F::along_axis(j, qdd);
             wi = w_in;
             dwi = r.rotate_back(&dwp);
-            ai = r.rotate_back(&a_par) + F::cross_axis(j, &wi, 2.0 * qd) + slide;
+            ai = r.rotate_back(&a_par) + F::cross_axis(j, &wi, 2.0 * qd) + F::scaled_axis(j, qdd);
         } else {
-            let ((turn, _), (turn_dd, _)) = (F::along_axis(j, qd), F::along_axis(j, qdd));
-            wi = w_in + turn;
-            dwi = r.rotate_back(&dwp) + turn_dd + F::cross_axis(j, &w_in, qd);
+            wi = w_in + F::scaled_axis(j, qd);
+            dwi = r.rotate_back(&dwp) + F::scaled_axis(j, qdd) + F::cross_axis(j, &w_in, qd);
             ai = r.rotate_back(&a_par);
         }
         let ac = ai + dwi.cross(&j.com) + wi.cross(&wi.cross(&j.com));

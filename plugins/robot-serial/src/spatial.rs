@@ -64,12 +64,6 @@ impl RigidInertia {
     }
 }
 
-/// Spatial motion cross product `v ×m m` for `v = [ω; vl]`, `m = [mw; ml]`.
-#[inline]
-pub fn cross_motion(w: &Vector3<f64>, vl: &Vector3<f64>, mw: &Vector3<f64>, ml: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    (w.cross(mw), w.cross(ml) + vl.cross(mw))
-}
-
 /// Spatial force cross product `v ×f f` for `v = [ω; vl]`, `f = [n; fl]`.
 #[inline]
 pub fn cross_force(w: &Vector3<f64>, vl: &Vector3<f64>, n: &Vector3<f64>, fl: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
