@@ -9,6 +9,7 @@ pub type JointVector = nalgebra::DVector<f64>;
 
 /// Checks that `v` has `dof` entries (an output buffer: its values do not
 /// matter); `what` names the argument in the error.
+#[inline]
 pub fn check_joint_len(what: &'static str, v: &[f64], dof: usize) -> Result<(), RobotError> {
     if v.len() != dof {
         return Err(RobotError::DofMismatch {
@@ -21,8 +22,15 @@ pub fn check_joint_len(what: &'static str, v: &[f64], dof: usize) -> Result<(), 
 }
 
 /// Checks that `v` has `dof` finite entries; `what` names the argument in the error.
+#[inline]
 pub fn check_joint_slice(what: &'static str, v: &[f64], dof: usize) -> Result<(), RobotError> {
     check_joint_len(what, v, dof)?;
+    // Hot path (every dynamics call of a simulation): x·0 is 0 for a finite
+    // x and NaN otherwise, so the sum is 0 exactly when all are finite. One
+    // branch-free pass; the search for the index only runs on bad input.
+    if v.iter().fold(0.0, |sum, x| sum + x * 0.0) == 0.0 {
+        return Ok(());
+    }
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(RobotError::NotFinite {
             what,
@@ -90,11 +98,13 @@ impl JointTable {
     }
 
     /// Row `i`. Panics if `i` is out of range, like slice indexing.
+    #[inline]
     pub fn row(&self, i: usize) -> &[f64] {
         &self.data[i * self.ndof..(i + 1) * self.ndof]
     }
 
     /// Mutable row `i`.
+    #[inline]
     pub fn row_mut(&mut self, i: usize) -> &mut [f64] {
         &mut self.data[i * self.ndof..(i + 1) * self.ndof]
     }
@@ -171,5 +181,19 @@ mod tests {
         assert_eq!(err.to_string(), "qd[1] is not finite (NaN)");
         let err = check_joint_slice("q", &[0.0], 2).unwrap_err();
         assert_eq!(err.to_string(), "q has 1 entries, the robot has 2 joints");
+    }
+
+    #[test]
+    fn joint_slice_check_accepts_every_finite_value_and_finds_each_non_finite_one() {
+        let extremes = [f64::MAX, -f64::MAX, f64::MIN_POSITIVE, 5e-324, -0.0, 1e300];
+        assert!(check_joint_slice("q", &extremes, extremes.len()).is_ok());
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            for index in 0..extremes.len() {
+                let mut v = extremes;
+                v[index] = bad;
+                let err = check_joint_slice("q", &v, v.len()).unwrap_err();
+                assert!(matches!(err, RobotError::NotFinite { what: "q", index: i, .. } if i == index), "{bad} at {index}: {err}");
+            }
+        }
     }
 }

@@ -72,11 +72,11 @@ impl Controller {
         self.law
     }
 
-    /// The (unsaturated) torque command into `tau`.
+    /// The (unsaturated) torque command into `tau` (once per control step).
     pub fn command(&mut self, robot: &dyn RobotModel, x: &ControlInput<'_>, tau: &mut [f64]) -> Result<(), RobotError> {
         let n = tau.len();
         let g = &self.gains;
-        let pd = |j: usize| g.kp[j] * (x.q_ref[j] - x.q[j]) + g.kd[j] * (x.qd_ref[j] - x.qd[j]);
+        let pd = |j: usize| pd_term(g, x, j);
         match self.law {
             ControlLaw::Pd => {
                 for (j, t) in tau.iter_mut().enumerate() {
@@ -110,4 +110,10 @@ impl Controller {
         }
         Ok(())
     }
+}
+
+/// Kp e + Kd ė of joint `j` (inlined into each law's loop).
+#[inline(always)]
+fn pd_term(g: &Gains, x: &ControlInput<'_>, j: usize) -> f64 {
+    g.kp[j] * (x.q_ref[j] - x.q[j]) + g.kd[j] * (x.qd_ref[j] - x.qd[j])
 }

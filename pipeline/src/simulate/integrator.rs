@@ -59,32 +59,30 @@ impl State {
     }
 
     fn rk4(&mut self, robot: &dyn RobotModel, tau: &[f64], h: f64) -> Result<(), RobotError> {
-        let n = self.q.len();
-        // k[2s] = dq/dt, k[2s+1] = dq̇/dt of stage s.
+        // k[2s] = dq/dt, k[2s+1] = dq̇/dt of stage s. (Zipped iterators, no
+        // index: this runs 3000 times per simulated second at 1 ms.)
         let [k1q, k1v, k2q, k2v, k3q, k3v, k4q, k4v] = &mut self.k;
-        k1q.copy_from_slice(&self.qd);
-        robot.forward_dynamics_into(&self.q, &self.qd, tau, k1v)?;
-        for (stage, c) in [(1usize, 0.5 * h), (2, 0.5 * h), (3, h)] {
-            let (pq, pv) = match stage {
-                1 => (&*k1q, &*k1v),
-                2 => (&*k2q, &*k2v),
-                _ => (&*k3q, &*k3v),
-            };
-            for j in 0..n {
-                self.tq[j] = self.q[j] + c * pq[j];
-                self.tqd[j] = self.qd[j] + c * pv[j];
+        let (q, qd, tq, tqd) = (&mut self.q, &mut self.qd, &mut self.tq, &mut self.tqd);
+        k1q.copy_from_slice(qd);
+        robot.forward_dynamics_into(q, qd, tau, k1v)?;
+        let mut stage = |c: f64, pq: &[f64], pv: &[f64], oq: &mut [f64], ov: &mut [f64]| {
+            for ((((tq, tqd), q), qd), (pq, pv)) in tq.iter_mut().zip(tqd.iter_mut()).zip(q.iter()).zip(qd.iter()).zip(pq.iter().zip(pv)) {
+                *tq = q + c * pq;
+                *tqd = qd + c * pv;
             }
-            let (oq, ov) = match stage {
-                1 => (&mut *k2q, &mut *k2v),
-                2 => (&mut *k3q, &mut *k3v),
-                _ => (&mut *k4q, &mut *k4v),
-            };
-            robot.forward_dynamics_into(&self.tq, &self.tqd, tau, ov)?;
-            oq.copy_from_slice(&self.tqd);
+            robot.forward_dynamics_into(tq, tqd, tau, ov)?;
+            oq.copy_from_slice(tqd);
+            Ok::<(), RobotError>(())
+        };
+        stage(0.5 * h, k1q, k1v, k2q, k2v)?;
+        stage(0.5 * h, k2q, k2v, k3q, k3v)?;
+        stage(h, k3q, k3v, k4q, k4v)?;
+        let c = h / 6.0;
+        for ((q, (a, b)), (d, e)) in q.iter_mut().zip(k1q.iter().zip(k2q.iter())).zip(k3q.iter().zip(k4q.iter())) {
+            *q += c * (a + 2.0 * b + 2.0 * d + e);
         }
-        for j in 0..n {
-            self.q[j] += h / 6.0 * (k1q[j] + 2.0 * k2q[j] + 2.0 * k3q[j] + k4q[j]);
-            self.qd[j] += h / 6.0 * (k1v[j] + 2.0 * k2v[j] + 2.0 * k3v[j] + k4v[j]);
+        for ((qd, (a, b)), (d, e)) in qd.iter_mut().zip(k1v.iter().zip(k2v.iter())).zip(k3v.iter().zip(k4v.iter())) {
+            *qd += c * (a + 2.0 * b + 2.0 * d + e);
         }
         Ok(())
     }
