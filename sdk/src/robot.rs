@@ -276,6 +276,14 @@ pub trait RobotModel: Send + Sync {
     /// Returns every solution inside the joint ranges, nearest to `seed` first.
     fn ik(&self, target: &Pose, seed: &[f64]) -> Result<Vec<JointVector>, IkError>;
 
+    /// The first solution [`ik`](Self::ik) returns (the one nearest `seed`),
+    /// `None` where it returns none: what IK along a path needs, one call per
+    /// sample. Override it when the nearest solution is cheaper to find than
+    /// all of them; it must return the same solution.
+    fn ik_nearest(&self, target: &Pose, seed: &[f64]) -> Result<Option<JointVector>, IkError> {
+        Ok(self.ik(target, seed)?.into_iter().next())
+    }
+
     /// Geometric Jacobian of the end-effector in B: 6 × dof, rows (v; ω).
     fn jacobian(&self, q: &[f64]) -> Result<DMatrix<f64>, RobotError>;
 

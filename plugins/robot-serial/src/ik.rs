@@ -68,6 +68,15 @@ impl FiveDofArm {
     /// filtered) for the D-H frame-4 pose `w = T_0_4 · Rz(θ₅)`; `seed_theta1`
     /// resolves the base-axis singularity.
     pub fn solve_theta(&self, w: &Isometry3<f64>, seed_theta1: f64) -> Result<Vec<[f64; 5]>, IkError> {
+        Ok(self.solve_theta_with_defect(w, seed_theta1)?.into_iter().map(|(t, _)| t).collect())
+    }
+
+    /// [`solve_theta`](Self::solve_theta) with each set's orientation defect:
+    /// how far (as a sine) the target's z₄ lies outside the arm plane of the
+    /// set's θ₁. The position is exact by construction, so a set with a
+    /// defect at round-off is an exact solution; a larger one is only a
+    /// start for the polish.
+    pub fn solve_theta_with_defect(&self, w: &Isometry3<f64>, seed_theta1: f64) -> Result<Vec<([f64; 5], f64)>, IkError> {
         let [r1, r2, r3, _, _] = self.rows;
         let o4 = w.translation.vector;
         let z4 = w.rotation * Vector3::z();
@@ -113,7 +122,7 @@ impl FiveDofArm {
                 let t04 = t03 * dh_transform(&self.rows[3], t4);
                 let m: Matrix3<f64> = (t04.rotation.inverse() * w.rotation).to_rotation_matrix().into_inner();
                 let t5 = m[(1, 0)].atan2(m[(0, 0)]);
-                out.push([t1, t2, t3, t4, t5]);
+                out.push(([t1, t2, t3, t4, t5], u.z.abs()));
             }
         }
         if out.is_empty() {
@@ -224,13 +233,13 @@ pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, target: &Isometry3<f64>, 
     let offsets: [f64; 5] = std::array::from_fn(|i| chain.elements.get(i).map_or(0.0, |e| e.offset));
     // W = T_0_4 · Rz(θ₅) = base⁻¹ · T_B_E · tool⁻¹ · flange⁻¹.
     let w = chain.base.inverse() * target * chain.tool.inverse() * chain.flange.inverse();
-    let thetas = arm.solve_theta(&w, seed[0] + offsets[0])?;
+    let thetas = arm.solve_theta_with_defect(&w, seed[0] + offsets[0])?;
     let lever = chain.flange.translation.vector.norm() + chain.tool.translation.vector.norm();
     let mut sols = Vec::new();
     let mut worst_miss = f64::INFINITY;
     let mut limit_violation = None;
     let table = FkTable::new(chain);
-    for th in thetas {
+    for (th, _) in thetas {
         let mut q: Vec<f64> = th.iter().zip(&offsets).map(|(t, o)| t - o).collect();
         let (ep, er) = polish_with(&table, chain, target, &mut q, 3);
         if !(ep < IK_TOLERANCE && er < IK_TOLERANCE) {
@@ -251,6 +260,76 @@ pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, target: &Isometry3<f64>, 
         return Err(IkError::Unreachable { distance_m: if worst_miss.is_finite() { worst_miss } else { 0.0 } });
     }
     Ok(sort_dedupe(sols, seed))
+}
+
+/// The first solution of [`solve_five_dof`] (the one nearest `seed`) without
+/// polishing and expanding every candidate: the closed-form candidates are
+/// ranked by their nearest in-range copy, and only the best is polished.
+/// Along a path (one IK per sample, seeded by the previous one) this is the
+/// call that matters, at about half the cost.
+///
+/// When every candidate is exact (the orientation reachable on both sides of
+/// the base, as for a tool pointing down), polishing moves each by round-off
+/// only, so the ranking is that of the full solve except for near-ties.
+/// Otherwise, on a near-tie, and whenever the best candidate fails its polish
+/// or its range check, this falls back to [`solve_five_dof`]. The result is
+/// then always the same, to the bit.
+pub fn solve_five_dof_nearest(arm: &FiveDofArm, chain: &Chain, target: &Isometry3<f64>, seed: &[f64]) -> Result<Option<JointVector>, IkError> {
+    let offsets: [f64; 5] = std::array::from_fn(|i| chain.elements.get(i).map_or(0.0, |e| e.offset));
+    let w = chain.base.inverse() * target * chain.tool.inverse() * chain.flange.inverse();
+    let thetas = arm.solve_theta_with_defect(&w, seed[0] + offsets[0])?;
+    let full = || solve_five_dof(arm, chain, target, seed).map(|v| v.into_iter().next());
+    // An inexact set can polish into any solution (even a copy of another
+    // set's): only the full solve ranks those.
+    if thetas.iter().any(|(_, defect)| *defect > EXACT_DEFECT) {
+        return full();
+    }
+    // (squared distance to the seed of the nearest copy, candidate).
+    let (mut best, mut second) = ((f64::INFINITY, [0.0; 5]), f64::INFINITY);
+    for (th, _) in &thetas {
+        let q: [f64; 5] = std::array::from_fn(|i| th[i] - offsets[i]);
+        let Some(d) = nearest_copy(chain, &q, seed).map(|c| distance_sq(&c, seed)) else { continue };
+        if d < best.0 {
+            (best, second) = ((d, q), best.0);
+        } else {
+            second = second.min(d);
+        }
+    }
+    // A near-tie could rank the other way after polishing.
+    if !best.0.is_finite() || second - best.0 <= 1e-9 * (1.0 + best.0) {
+        return full();
+    }
+    let mut q = best.1.to_vec();
+    let (ep, er) = polish_with(&FkTable::new(chain), chain, target, &mut q, 3);
+    match nearest_copy(chain, &q, seed) {
+        Some(c) if ep < IK_TOLERANCE && er < IK_TOLERANCE => Ok(Some(JointVector::from_column_slice(&c))),
+        _ => full(),
+    }
+}
+
+/// The orientation defect below which a closed-form set is exact (its
+/// polish changes it by round-off only).
+const EXACT_DEFECT: f64 = 1e-12;
+
+/// Per joint, the copy of [`range_variants`] nearest `seed` (the set of
+/// their product nearest `seed`, since the distance is a sum over joints);
+/// `None` if some joint has no copy in its range.
+fn nearest_copy(chain: &Chain, q: &[f64], seed: &[f64]) -> Option<[f64; 5]> {
+    let tau = std::f64::consts::TAU;
+    let mut out = [0.0; 5];
+    for (j, ((&v, l), &s)) in q.iter().zip(chain.limits.joints()).zip(seed).enumerate().take(5) {
+        out[j] = if chain.elements[j].kind == crate::chain::JointKind::Revolute {
+            // The same sums as range_variants, so the same bits.
+            (-2..=2).map(|k| v + tau * f64::from(k)).filter(|&x| l.contains_position(x)).min_by(|a, b| (a - s).abs().total_cmp(&(b - s).abs()))?
+        } else {
+            Some(v).filter(|&x| l.contains_position(x))?
+        };
+    }
+    Some(out)
+}
+
+fn distance_sq(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(a, b)| (a - b) * (a - b)).sum()
 }
 
 /// Numerical IK for chains without a closed form (see [`crate::numeric_ik`]),

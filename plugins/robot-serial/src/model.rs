@@ -10,7 +10,7 @@ use rpar_sdk::{DynamicsTerms, Friction, IkError, JointVector, Limits, LinkPoses,
 use crate::chain::{Chain, MAX_DOF};
 use crate::dh::DhRobotFile;
 use crate::error::ModelError;
-use crate::ik::{FiveDofArm, check_target, solve_dls, solve_five_dof};
+use crate::ik::{FiveDofArm, check_target, solve_dls, solve_five_dof, solve_five_dof_nearest};
 use crate::rnea::FastChain;
 use crate::workspace::WorkspaceFan;
 use crate::wrist::WristMapError;
@@ -356,6 +356,14 @@ impl RobotModel for SerialRobot {
         match &self.arm {
             Some(arm) => solve_five_dof(arm, self.arm_chain(), &t, seed),
             None => solve_dls(&self.chain, &t, seed),
+        }
+    }
+
+    fn ik_nearest(&self, target: &Pose, seed: &[f64]) -> Result<Option<JointVector>, IkError> {
+        let t = check_target(target, seed, self.dof())?;
+        match &self.arm {
+            Some(arm) => solve_five_dof_nearest(arm, self.arm_chain(), &t, seed),
+            None => Ok(solve_dls(&self.chain, &t, seed)?.into_iter().next()),
         }
     }
 
