@@ -35,6 +35,7 @@ impl JointLimit {
     }
 
     /// Whether `q` lies in the position range.
+    #[inline]
     pub fn contains_position(&self, q: f64) -> bool {
         (self.position_min..=self.position_max).contains(&q)
     }
@@ -98,11 +99,13 @@ impl Limits {
     }
 
     /// Number of joints.
+    #[inline]
     pub fn dof(&self) -> usize {
         self.joints.len()
     }
 
     /// The per-joint limits.
+    #[inline]
     pub fn joints(&self) -> &[JointLimit] {
         &self.joints
     }

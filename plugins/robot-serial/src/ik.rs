@@ -2,7 +2,7 @@
 //! (base yaw, three parallel pitch joints, tool roll); any other chain is
 //! solved numerically ([`crate::numeric_ik`]).
 
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Isometry3, Vector3, Vector6};
 use rpar_sdk::{IkError, JointVector};
 
 use crate::chain::Chain;
@@ -20,6 +20,8 @@ pub const IK_TOLERANCE: f64 = 1e-10;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FiveDofArm {
     rows: [DhRow; 5],
+    /// (sin α, cos α) of each row, formed once (IK runs per path sample).
+    twist: [(f64, f64); 5],
     /// `−sin α₁` (z₁ = k·(−s₁, c₁, 0)).
     k1: f64,
     /// `sin α₄`.
@@ -30,10 +32,6 @@ pub struct FiveDofArm {
 
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() < 1e-12
-}
-
-fn dh_transform(r: &DhRow, theta: f64) -> Isometry3<f64> {
-    Isometry3::rotation(Vector3::z() * theta) * r.post()
 }
 
 impl FiveDofArm {
@@ -53,6 +51,7 @@ impl FiveDofArm {
             && rows[2].a.abs() > 1e-9;
         ok.then(|| Self {
             rows,
+            twist: rows.map(|r| r.alpha.sin_cos()),
             k1: -rows[0].alpha.sin(),
             s4: rows[3].alpha.sin(),
             delta: rows[1].d + rows[2].d + rows[3].d,
@@ -71,6 +70,15 @@ impl FiveDofArm {
         Ok(self.solve_theta_with_defect(w, seed_theta1)?.into_iter().map(|(t, _)| t).collect())
     }
 
+    /// `R_iᵀ v` for row `i` (0-based) at the joint angle with sine `s`, cosine
+    /// `c`: `R_i = Rz(θ) Rx(α)`, so `Rz(θ)ᵀ` first, then `Rx(α)ᵀ`.
+    #[inline]
+    fn rotate_back(&self, i: usize, s: f64, c: f64, v: &Vector3<f64>) -> Vector3<f64> {
+        let (sa, ca) = self.twist[i];
+        let (x, y) = (c * v.x + s * v.y, c * v.y - s * v.x);
+        Vector3::new(x, ca * y + sa * v.z, ca * v.z - sa * y)
+    }
+
     /// [`solve_theta`](Self::solve_theta) with each set's orientation defect:
     /// how far (as a sine) the target's z₄ lies outside the arm plane of the
     /// set's θ₁. The position is exact by construction, so a set with a
@@ -80,6 +88,7 @@ impl FiveDofArm {
         let [r1, r2, r3, _, _] = self.rows;
         let o4 = w.translation.vector;
         let z4 = w.rotation * Vector3::z();
+        let x4 = w.rotation * Vector3::x();
         let (px, py) = (o4.x, o4.y);
         let r = px.hypot(py);
         let dk = self.delta * self.k1;
@@ -100,7 +109,7 @@ impl FiveDofArm {
         for &t1 in &theta1s.0[..theta1s.1] {
             let (s1, c1) = t1.sin_cos();
             let x = px * c1 + py * s1 - r1.a;
-            let y = (o4.z - r1.d) * r1.alpha.sin();
+            let y = (o4.z - r1.d) * -self.k1; // −k1 = sin α₁
             let rho2 = x * x + y * y;
             let d = (rho2 - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
             if d.abs() > 1.0 + 1e-12 {
@@ -112,16 +121,22 @@ impl FiveDofArm {
             let d = d.clamp(-1.0, 1.0);
             let t3a = d.acos();
             let elbows = if t3a.abs() < 1e-15 { 1 } else { 2 };
+            let phi2 = y.atan2(x);
+            // R₁ᵀ of z₄ and x₄' (the target's x axis) on the way to frame 3.
+            let (tz, tx) = (self.rotate_back(0, s1, c1, &z4), self.rotate_back(0, s1, c1, &x4));
             for t3 in [t3a, -t3a].into_iter().take(elbows) {
                 let (s3, c3) = t3.sin_cos();
-                let t2 = y.atan2(x) - (a3 * s3).atan2(a2 + a3 * c3);
-                let t03 = dh_transform(&r1, t1) * dh_transform(&r2, t2) * dh_transform(&r3, t3);
-                let u = t03.rotation.inverse() * z4;
+                let t2 = phi2 - (a3 * s3).atan2(a2 + a3 * c3);
+                let (s2, c2) = t2.sin_cos();
+                // u = R₀₃ᵀ z₄ and R₀₃ᵀ x₄', by the rows' plane rotations.
+                let u = self.rotate_back(2, s3, c3, &self.rotate_back(1, s2, c2, &tz));
+                let xu = self.rotate_back(2, s3, c3, &self.rotate_back(1, s2, c2, &tx));
                 // z₄ in frame 3 is (sα₄ s₄, −sα₄ c₄, 0).
                 let t4 = (u.x * self.s4).atan2(-u.y * self.s4);
-                let t04 = t03 * dh_transform(&self.rows[3], t4);
-                let m: Matrix3<f64> = (t04.rotation.inverse() * w.rotation).to_rotation_matrix().into_inner();
-                let t5 = m[(1, 0)].atan2(m[(0, 0)]);
+                let (s4, c4) = t4.sin_cos();
+                // θ₅ turns x₄ onto the target's x axis: (R₀₄ᵀ x₄')_{x,y} = (c₅, s₅).
+                let m = self.rotate_back(3, s4, c4, &xu);
+                let t5 = m.y.atan2(m.x);
                 out.push(([t1, t2, t3, t4, t5], u.z.abs()));
             }
         }
@@ -319,8 +334,15 @@ fn nearest_copy(chain: &Chain, q: &[f64], seed: &[f64]) -> Option<[f64; 5]> {
     let mut out = [0.0; 5];
     for (j, ((&v, l), &s)) in q.iter().zip(chain.limits.joints()).zip(seed).enumerate().take(5) {
         out[j] = if chain.elements[j].kind == crate::chain::JointKind::Revolute {
-            // The same sums as range_variants, so the same bits.
-            (-2..=2).map(|k| v + tau * f64::from(k)).filter(|&x| l.contains_position(x)).min_by(|a, b| (a - s).abs().total_cmp(&(b - s).abs()))?
+            // The same sums as range_variants, so the same bits; the first on a tie.
+            let mut best: Option<f64> = None;
+            for k in -2..=2 {
+                let x = v + tau * f64::from(k);
+                if l.contains_position(x) && best.is_none_or(|b| (x - s).abs() < (b - s).abs()) {
+                    best = Some(x);
+                }
+            }
+            best?
         } else {
             Some(v).filter(|&x| l.contains_position(x))?
         };
