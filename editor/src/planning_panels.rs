@@ -315,7 +315,7 @@ pub(crate) mod tests {
         let root = crate::assets::assets_root();
         let registry = crate::builtins::builtin_registry(&root);
         let (_, planner) = rpar_pipeline::session::Session::open(&root.join("tasks").join(task), &registry).expect("task opens");
-        let outcome = crate::session::run_plan_job(&planner.plan_context(), &*planner.mode, false, false, &rpar_pipeline::Progress::new()).expect("plan job");
+        let outcome = crate::session::run_plan_job(&planner.plan_context(), &*planner.mode, false, false, None, &rpar_pipeline::Progress::new()).expect("plan job");
         (planner.robot.clone(), outcome)
     }
 

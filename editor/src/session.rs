@@ -17,7 +17,7 @@ use rpar_sdk::optimizer::KAPPA_TAU_LADDER;
 use rpar_sdk::{InteractionMode, ProviderKind, Registry};
 
 use crate::interaction::{AcceptedEvents, AcceptedParameters, ModeFeedback};
-use crate::replan::{PlanJob, PlanJobBuilder, PlanOutcome};
+use crate::replan::{PlanJob, PlanJobBuilder, PlanOutcome, PlanState};
 use crate::providers::Providers;
 
 /// Seconds between autosaves of a changed session.
@@ -474,17 +474,29 @@ fn build_plan_job(world: &World) -> Option<PlanJob> {
         return None;
     };
     mode.path_request()?;
-    Some(Box::new(move |progress: &Progress| run_plan_job(&context, &*mode, ladder, simulate, progress)))
+    // The newest plan's b profile: the optimiser's warm start after an edit.
+    let previous_b = world.get_resource::<PlanState>().and_then(newest_profile);
+    Some(Box::new(move |progress: &Progress| run_plan_job(&context, &*mode, ladder, simulate, previous_b.as_deref(), progress)))
+}
+
+/// The b profile of the newest planned trajectory (current, else the one
+/// shown greyed out), if any.
+fn newest_profile(state: &PlanState) -> Option<Vec<f64>> {
+    [&state.current, &state.previous]
+        .into_iter()
+        .flatten()
+        .find_map(|(_, r)| r.as_ref().ok()?.replan.as_ref()?.plan.as_ref().map(|(_, traj, _)| traj.b.clone()))
 }
 
 /// Plans `mode`'s path: fit, checks, IK, TOPP (the task's κ, and the κ_τ
 /// ladder when asked), simulation, and the §4.5.3 loop after a halt;
 /// reports each stage to `progress` and stops early when it is cancelled
-/// (see [`crate::replan`]).
-pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: bool, simulate: bool, progress: &Progress) -> Result<PlanOutcome, String> {
+/// (see [`crate::replan`]). `previous_b` warm-starts the optimiser
+/// ([`PlanContext::replan_warm`]).
+pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: bool, simulate: bool, previous_b: Option<&[f64]>, progress: &Progress) -> Result<PlanOutcome, String> {
     let t0 = Instant::now();
     progress.stage("planning: fit, checks, IK, TOPP, simulation", 1);
-    let replan = context.replan(mode, simulate).map_err(|e| e.to_string())?;
+    let replan = context.replan_warm(mode, simulate, previous_b).map_err(|e| e.to_string())?;
     if progress.is_cancelled() {
         return Err("cancelled before the trajectory was planned".to_owned());
     }

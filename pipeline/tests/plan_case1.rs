@@ -156,3 +156,33 @@ fn a_cancelled_ladder_keeps_the_rungs_solved_so_far() {
     let s = progress.snapshot();
     assert_eq!((s.what.as_str(), s.done, s.total), ("κ_τ ladder", 3, KAPPA_TAU_LADDER.len()));
 }
+
+/// After an edit, `Planner::replan` warm-starts the optimiser from the
+/// previous plan: the trajectory of a fresh planner's cold solve (duration
+/// to 1e-9, T* to 1e-9, relative) in fewer Newton steps.
+#[test]
+fn a_replan_after_an_edit_is_warm_and_gives_the_cold_trajectory() {
+    use rpar_sdk::mode::ModeContext;
+    use rpar_sdk::{Frame, Pose, ProbeAction, ProbeEvent};
+    let registry = rpar_builtins::builtin_registry(&repo_assets_root());
+    // Control point 2, moved 2 mm up (as the plan_replan bench does).
+    let edit = |planner: &mut rpar_pipeline::plan::Planner| {
+        let (robot, interp) = (planner.robot.clone(), planner.interpolator.clone());
+        let ctx = ModeContext { robot: Some(&*robot), interpolator: Some(&*interp) };
+        let tip = Pose::new(Frame::Base, Frame::Tip, nalgebra::Isometry3::translation(0.2608, -0.0699, 0.427));
+        planner.mode.handle(&ProbeEvent { time: 0.0, tip: Some(tip), action: Some(ProbeAction::Primary) }, &ctx).expect("edit");
+    };
+    let trajectory = |r: &rpar_pipeline::plan::Replan| r.plan.as_ref().expect("case I plans").1.clone();
+    let mut warm_planner = rpar_pipeline::plan::Planner::from_task(&task("case1-pick-and-place.ron"), &registry).expect("planner");
+    let first = trajectory(&warm_planner.replan().expect("replan"));
+    edit(&mut warm_planner);
+    let warm = trajectory(&warm_planner.replan().expect("warm replan"));
+    let mut cold_planner = rpar_pipeline::plan::Planner::from_task(&task("case1-pick-and-place.ron"), &registry).expect("planner");
+    edit(&mut cold_planner);
+    let cold = trajectory(&cold_planner.replan().expect("cold replan"));
+    assert!((warm.duration - first.duration).abs() > 1e-9, "the edit changed the trajectory");
+    assert!(((warm.duration - cold.duration) / cold.duration).abs() < 1e-9, "T warm {} cold {}", warm.duration, cold.duration);
+    let (ws, cs) = (warm.t_star.expect("T*"), cold.t_star.expect("T*"));
+    assert!(((ws - cs) / cs).abs() < 1e-9, "T* warm {ws} cold {cs}");
+    assert!(warm.iterations < cold.iterations, "warm {} vs cold {} Newton steps", warm.iterations, cold.iterations);
+}

@@ -75,6 +75,24 @@ pub trait Optimizer: Send + Sync {
         params: &OptimizerParams,
     ) -> Result<Trajectory, PlanError>;
 
+    /// [`optimize`](Self::optimize) with a hint: `previous_b`, the profile
+    /// b = ṡ² ([`Trajectory::b`]) of an earlier solve on a nearby path with
+    /// the same number of segments (before one control-point edit). An
+    /// optimiser may start from it; the result must be the one `optimize`
+    /// gives, to the optimiser's own tolerance, whatever the hint (another
+    /// grid, infeasible, garbage). Default: the hint is ignored.
+    fn optimize_warm(
+        &self,
+        robot: &dyn RobotModel,
+        path: &JointPath,
+        limits: &Limits,
+        params: &OptimizerParams,
+        previous_b: &[f64],
+    ) -> Result<Trajectory, PlanError> {
+        let _ = previous_b;
+        self.optimize(robot, path, limits, params)
+    }
+
     /// Prepares one path for many solves (MoveIt's manager / planning-context
     /// split): everything that does not depend on [`OptimizerParams`] — the
     /// path dynamics along the path (eq. 4.15–4.18), feasibility, a start —

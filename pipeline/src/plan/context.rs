@@ -99,6 +99,14 @@ impl PlanContext {
     /// Fit → samples → checks → joint path → optimise (κ of the task) →
     /// simulate (when `simulate`), for `mode`'s present path request.
     pub fn replan(&self, mode: &dyn InteractionMode, simulate: bool) -> Result<Replan, PlanFailure> {
+        self.replan_warm(mode, simulate, None)
+    }
+
+    /// [`replan`](Self::replan) with the optimiser warm-started from the b
+    /// profile of the previous plan ([`Optimizer::optimize_warm`]): what an
+    /// editor does after each edit. The result is the cold one to the
+    /// optimiser's tolerance.
+    pub fn replan_warm(&self, mode: &dyn InteractionMode, simulate: bool, previous_b: Option<&[f64]>) -> Result<Replan, PlanFailure> {
         let req = mode.path_request().ok_or(PlanFailure::NoPath)?;
         let ctx = self.mode_context();
         // A mode that fits its own path (a traced curve, §5.3.2) supplies it
@@ -115,7 +123,12 @@ impl PlanContext {
             (Some(q), true) => {
                 let jp = jointpath::from_samples(n, q).map_err(|e| stage("joint-path")(&e))?;
                 let params = OptimizerParams { kappa_tau: self.task.plan.kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
-                match self.optimizer.optimize(&*self.robot, &jp, self.robot.limits(), &params) {
+                let limits = self.robot.limits();
+                let solved = match previous_b {
+                    Some(b) => self.optimizer.optimize_warm(&*self.robot, &jp, limits, &params, b),
+                    None => self.optimizer.optimize(&*self.robot, &jp, limits, &params),
+                };
+                match solved {
                     Ok(traj) => {
                         let sim = if simulate { Some(self.simulate(&traj)?) } else { None };
                         Some((jp, traj, sim))

@@ -29,6 +29,9 @@ pub struct Planner {
     pub task: TaskSettings,
     /// The task file as read (the base of a session, see [`crate::session`]).
     pub file: TaskFile,
+    /// The b profile of the last [`replan`](Self::replan)'s trajectory, the
+    /// optimiser's warm start for the next one (empty before the first).
+    last_b: std::sync::Mutex<Vec<f64>>,
 }
 
 
@@ -165,6 +168,7 @@ impl Planner {
             ids: vec![t.robot.clone(), t.mode.clone(), interp_id, opt_id],
             task: TaskSettings { name: t.name.clone(), plan: t.plan.clone(), sim: t.simulation.clone() },
             file: t,
+            last_b: std::sync::Mutex::default(),
         })
     }
 
@@ -185,9 +189,17 @@ impl Planner {
     }
 
     /// Fit → samples → checks → joint path → optimise (κ of the task) →
-    /// simulate. Nothing is written.
+    /// simulate. Nothing is written. After the first, each call warm-starts
+    /// the optimiser from the previous call's trajectory
+    /// ([`PlanContext::replan_warm`]), as an editor re-plans after each edit.
     pub fn replan(&self) -> Result<Replan, PlanFailure> {
-        self.replan_with(!self.task.sim.skip)
+        let mut last = self.last_b.lock().unwrap_or_else(|e| e.into_inner());
+        let previous = (!last.is_empty()).then_some(&last[..]);
+        let r = self.plan_context().replan_warm(&*self.mode, !self.task.sim.skip, previous)?;
+        if let Some((_, traj, _)) = &r.plan {
+            last.clone_from(&traj.b);
+        }
+        Ok(r)
     }
 
     pub(crate) fn replan_with(&self, simulate: bool) -> Result<Replan, PlanFailure> {

@@ -66,6 +66,13 @@ impl Optimizer for LogBarrierOptimizer {
         solve::optimize(robot, path, limits, params)
     }
 
+    /// Newton starts from `previous_b` pulled into the new problem's interior
+    /// (see `solve::warm_start`), at the final κ directly; a hint that does
+    /// not fit, or a warm solve that fails, gives the cold solve.
+    fn optimize_warm(&self, robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams, previous_b: &[f64]) -> Result<Trajectory, PlanError> {
+        solve::optimize_warm(robot, path, limits, params, previous_b)
+    }
+
     /// A context that evaluates the path coefficients and the feasible start
     /// ([`Prepared`]) on its first solve and reuses them for every later
     /// solve with the same end velocities (b_start, b_end).

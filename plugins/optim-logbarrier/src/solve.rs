@@ -219,12 +219,63 @@ fn solve_with(
     b: &mut Vec<f64>,
     work: &mut ExactScratch,
 ) -> Result<(Trajectory, usize, f64, Option<GapCertificate>), PlanError> {
-    b.clear();
-    b.extend_from_slice(&prep.start.b);
-    let (iterations, grad_norm, certificate) = solve_in_place(prep, b, params.kappa_tau, params.kappa_v, params, false, ws)?;
+    solve_from_start(prep, path, params, ws, b, work, None)
+}
+
+/// [`solve_with`], started from `warm` when it gives a strictly feasible
+/// point near the optimum ([`warm_start`]); a warm solve that fails is
+/// repeated cold, so `warm` changes the work, never the outcome.
+fn solve_from_start(
+    prep: &Prepared,
+    path: &JointPath,
+    params: &OptimizerParams,
+    ws: &mut Workspace,
+    b: &mut Vec<f64>,
+    work: &mut ExactScratch,
+    warm: Option<&[f64]>,
+) -> Result<(Trajectory, usize, f64, Option<GapCertificate>), PlanError> {
+    let mut solved = None;
+    if let Some(previous) = warm
+        && warm_start(&prep.problem, &prep.start.b, previous, b)
+    {
+        solved = solve_in_place(prep, b, params.kappa_tau, params.kappa_v, params, true, ws).ok();
+    }
+    let (iterations, grad_norm, certificate) = match solved {
+        Some(s) => s,
+        None => {
+            b.clear();
+            b.extend_from_slice(&prep.start.b);
+            solve_in_place(prep, b, params.kappa_tau, params.kappa_v, params, false, ws)?
+        }
+    };
     let mut traj = output::build_trajectory(path, &prep.coef, b, iterations, certificate.map(|c| c.lower_bound));
     traj.t_star = t_star_for(prep, &traj, b, params.kappa_tau, params.kappa_v, ws, work);
     Ok((traj, iterations, grad_norm, certificate))
+}
+
+/// The warm start from a previous solution `previous` (of a nearby path on
+/// the same grid, e.g. before one control-point edit) into `b`: the point
+/// `start + θ (previous − start)` with the largest θ ≤ 1 the barrier allows
+/// (0.99 of the way to the first bound it meets), so it is strictly feasible
+/// for the new problem even where the edit made `previous` infeasible.
+/// `false` (and `b` unspecified) when `previous` does not fit: another grid,
+/// other end velocities, a non-finite value, or no progress possible.
+pub(crate) fn warm_start(p: &BarrierProblem, start: &[f64], previous: &[f64], b: &mut Vec<f64>) -> bool {
+    let n = p.n;
+    if previous.len() != n + 1 || start.len() != n + 1 || previous[0] != start[0] || previous[n] != start[n] || previous.iter().any(|v| !v.is_finite()) {
+        return false;
+    }
+    let dir: Vec<f64> = (1..n).map(|k| previous[k] - start[k]).collect();
+    let theta = p.max_step(start, &dir, 1.0);
+    if !(theta > 0.0 && theta.is_finite()) {
+        return false;
+    }
+    b.clear();
+    b.extend_from_slice(start);
+    for (k, d) in dir.iter().enumerate() {
+        b[k + 1] += theta * d;
+    }
+    true
 }
 
 /// T* for a trajectory of `prep` at (κ_τ, κ_v) whose solution is `b`: the
@@ -232,6 +283,18 @@ fn solve_with(
 /// feasible; the cap only removes round-off at tiny κ).
 pub(crate) fn t_star_for(prep: &Prepared, traj: &Trajectory, b: &[f64], kappa_tau: f64, kappa_v: f64, ws: &mut Workspace, work: &mut ExactScratch) -> Option<f64> {
     prep.exact_optimum(b, kappa_tau, kappa_v, ws, work).map(|e| e.t_star.min(traj.duration))
+}
+
+/// [`optimize`] warm-started from `previous` (the `b` of an earlier
+/// trajectory on the same grid, see [`warm_start`]): the same optimum to the
+/// Newton tolerance, in fewer steps after a small edit.
+pub fn optimize_warm(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams, previous: &[f64]) -> Result<Trajectory, PlanError> {
+    coefficients::validate_params(params)?;
+    with_scratch(|s| {
+        let Scratch { prep, pd, start_scratch, newton, b, exact_b } = s;
+        prep.prepare_into(robot, path, limits, params.b_start, params.b_end, pd, start_scratch)?;
+        solve_from_start(prep, path, params, newton, b, exact_b, Some(previous)).map(|(t, ..)| t)
+    })
 }
 
 /// The whole pipeline for one κ pair: validate, evaluate, start, solve. The

@@ -136,3 +136,60 @@ fn the_primal_dual_method_reaches_t_star_from_every_thesis_kappa_in_a_few_steps(
         assert!(most <= 15, "{most} steps");
     }
 }
+
+/// The path of `scorbot_path` with its upper arm swing scaled by `amp`:
+/// a nearby path, as after one control-point edit.
+fn edited_path(n: usize, amp: f64) -> JointPath {
+    let pi = std::f64::consts::PI;
+    joint_path_from_fns(
+        n,
+        |s| [0.8 * s, -HALF_PI + amp * (pi * s).sin(), -0.6 + 1.2 * s, 0.5 * s, -0.4 + 0.8 * s],
+        |s| [0.8, amp * pi * (pi * s).cos(), 1.2, 0.5, 0.8],
+        |s| [0.0, -amp * pi * pi * (pi * s).sin(), 0.0, 0.0, 0.0],
+    )
+    .unwrap()
+}
+
+/// A warm start from the previous edit's profile gives the cold solve's
+/// optimum (duration to 1e-12 relative, b to 1e-7 of its range, T* to 1e-9:
+/// both are Newton iterates within the tolerance of one minimiser) in fewer Newton
+/// steps; a hint that does not fit (another grid, other end velocities,
+/// NaN) is ignored, and a poor one (far outside the feasible set, zeros)
+/// still gives the same minimiser.
+#[test]
+fn a_warm_start_from_the_previous_edit_gives_the_cold_optimum_in_fewer_steps() {
+    use rpar_optim_logbarrier::solve::optimize_warm;
+    let robot = load_robot("scorbot-er7", &repo_assets_root()).unwrap();
+    for vel in [Some(5.0), None] {
+        let lim = limits(&robot, vel);
+        for (kappa, stages) in [(1e-3, true), (0.05, false)] {
+            let p = OptimizerParams { kappa_tau: kappa, kappa_v: kappa, ..OptimizerParams::default() };
+            let before = optimize(&robot, &edited_path(200, 0.15), &lim, &p).unwrap();
+            let path = edited_path(200, 0.16);
+            let cold = optimize(&robot, &path, &lim, &p).unwrap();
+            let warm = optimize_warm(&robot, &path, &lim, &p, &before.b).unwrap();
+            assert!(((warm.duration - cold.duration) / cold.duration).abs() < 1e-12, "T warm {} cold {}", warm.duration, cold.duration);
+            let range = cold.b.iter().fold(0.0f64, |m, v| m.max(*v));
+            let db = warm.b.iter().zip(&cold.b).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(db < 1e-7 * range, "max |Δb| {db:e} of {range}");
+            // T* is certified to 1e-4 from wherever its method starts; from two
+            // iterates of one minimiser it agrees far closer.
+            let (ws, cs) = (warm.t_star.unwrap(), cold.t_star.unwrap());
+            assert!(((ws - cs) / cs).abs() < 1e-9, "T* warm {ws} cold {cs}");
+            assert!(warm.iterations < cold.iterations, "κ {kappa} (stages {stages}): warm {} vs cold {} Newton steps", warm.iterations, cold.iterations);
+            let mut far = before.b.clone();
+            far.iter_mut().skip(1).take(199).for_each(|v| *v *= 1e6);
+            let short = &before.b[..150];
+            let mut nan = before.b.clone();
+            nan[7] = f64::NAN;
+            let mut moving = before.b.clone();
+            moving[0] = 0.5;
+            for bad in [&far[..], short, &nan[..], &moving[..], &[0.0; 201][..]] {
+                // (A hint that fits the grid but is poor starts Newton far off:
+                // the same minimiser, to the Newton tolerance.)
+                let t = optimize_warm(&robot, &path, &lim, &p, bad).unwrap();
+                assert!(((t.duration - cold.duration) / cold.duration).abs() < 1e-9, "T {} vs cold {}", t.duration, cold.duration);
+            }
+        }
+    }
+}
