@@ -24,6 +24,5 @@ fn main() {
         planner.mode.handle(&moved_to(x, y, z), &ctx).unwrap();
         let r = planner.replan().unwrap();
         assert!(r.plan.as_ref().is_some_and(|p| p.2.is_some()));
-        if std::env::var_os("SHOWIT").is_some() { let t = &r.plan.as_ref().unwrap().1; eprintln!("iterations {} duration {} t_star {:?} lb {:?}", t.iterations, t.duration, t.t_star, t.lower_bound); }
     }
 }

@@ -161,15 +161,20 @@ impl Iterate {
         for i in 0..n {
             let (x, y) = (b[i], b[i + 1]);
             let (mut gx, mut gy, mut hxx, mut hxy, mut hyy) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            for r in rows.of(i) {
-                let (ax, ay) = (rows.ax[r], rows.ay[r]);
-                let s = rows.c[r] - ax * x - ay * y;
+            let rg = rows.of(i);
+            let (r0, m) = (rg.start, rg.len());
+            // Every slice cut to the segment's m rows: no bounds check per row.
+            let (rax, ray, rc) = (&rows.ax[rg.clone()], &rows.ay[rg.clone()][..m], &rows.c[rg.clone()][..m]);
+            let (sl, isl, lm) = (&mut self.slack[rg.clone()][..m], &mut self.inv_slack[rg.clone()][..m], &mut self.lam[rg][..m]);
+            for k in 0..m {
+                let (ax, ay) = (rax[k], ray[k]);
+                let s = rc[k] - ax * x - ay * y;
                 feasible &= s > 0.0;
-                let l = lam_of(r, s);
+                let l = lam_of(r0 + k, s);
                 let is = 1.0 / s;
-                self.slack[r] = s;
-                self.inv_slack[r] = is;
-                self.lam[r] = l;
+                sl[k] = s;
+                isl[k] = is;
+                lm[k] = l;
                 let h = l * is;
                 complementarity += l * s;
                 gx += l * ax;
@@ -265,18 +270,23 @@ impl DualScratch {
         let (mut s_dl, mut l_ds, mut ds_dl) = (0.0, 0.0, 0.0);
         for i in 0..n {
             let (dx, dy) = (db[i], db[i + 1]);
-            for r in rows.of(i) {
-                let ds = -(rows.ax[r] * dx + rows.ay[r] * dy);
-                let (l, is) = (at.lam[r], at.inv_slack[r]);
+            let rg = rows.of(i);
+            let m = rg.len();
+            let (rax, ray) = (&rows.ax[rg.clone()], &rows.ay[rg.clone()][..m]);
+            let (lam, isl, sl) = (&at.lam[rg.clone()][..m], &at.inv_slack[rg.clone()][..m], &at.slack[rg.clone()][..m]);
+            let target = &mut self.target[rg][..m];
+            for k in 0..m {
+                let ds = -(rax[k] * dx + ray[k] * dy);
+                let (l, is) = (lam[k], isl[k]);
                 // Δλ = −λ − (λ/s) Δs, so −Δλ/λ = 1 + Δs/s.
                 let ratio_d = 1.0 + is * ds;
                 let dl = -l * ratio_d;
                 worst_p = worst_p.max(-ds * is);
                 worst_d = worst_d.max(ratio_d);
-                s_dl += at.slack[r] * dl;
+                s_dl += sl[k] * dl;
                 l_ds += l * ds;
                 ds_dl += ds * dl;
-                self.target[r] = ds * dl;
+                target[k] = ds * dl;
             }
         }
         let (ap, ad) = (cut(worst_p), cut(worst_d));
@@ -294,12 +304,17 @@ impl DualScratch {
         self.db.fill(0.0);
         for i in 0..n {
             let (mut cx, mut cy) = (0.0, 0.0);
-            for r in self.rows.of(i) {
-                let t = sigma_mu - self.target[r];
-                self.target[r] = t;
-                let c = t * self.at.inv_slack[r];
-                cx += self.rows.ax[r] * c;
-                cy += self.rows.ay[r] * c;
+            let rg = self.rows.of(i);
+            let m = rg.len();
+            let (rax, ray) = (&self.rows.ax[rg.clone()], &self.rows.ay[rg.clone()][..m]);
+            let isl = &self.at.inv_slack[rg.clone()][..m];
+            let target = &mut self.target[rg][..m];
+            for k in 0..m {
+                let t = sigma_mu - target[k];
+                target[k] = t;
+                let c = t * isl[k];
+                cx += rax[k] * c;
+                cy += ray[k] * c;
             }
             self.db[i] += cx;
             self.db[i + 1] += cy;
@@ -315,12 +330,17 @@ impl DualScratch {
         let (mut worst_num, mut worst_den) = (0.0f64, 1.0f64);
         for i in 0..n {
             let (dx, dy) = (db[i], db[i + 1]);
-            for r in rows.of(i) {
-                let ds = -(rows.ax[r] * dx + rows.ay[r] * dy);
-                let (l, is) = (at.lam[r], at.inv_slack[r]);
+            let rg = rows.of(i);
+            let m = rg.len();
+            let (rax, ray) = (&rows.ax[rg.clone()], &rows.ay[rg.clone()][..m]);
+            let (lam, isl, target) = (&at.lam[rg.clone()][..m], &at.inv_slack[rg.clone()][..m], &self.target[rg.clone()][..m]);
+            let dls = &mut self.dl[rg][..m];
+            for k in 0..m {
+                let ds = -(rax[k] * dx + ray[k] * dy);
+                let (l, is) = (lam[k], isl[k]);
                 // Δλ = t/s − λ − (λ/s) Δs.
-                let dl = self.target[r] * is - l - l * is * ds;
-                self.dl[r] = dl;
+                let dl = target[k] * is - l - l * is * ds;
+                dls[k] = dl;
                 worst_p = worst_p.max(-ds * is);
                 // The largest −Δλ/λ as a fraction (num/den), without a division per row.
                 if -dl * worst_den > worst_num * l {
