@@ -43,6 +43,13 @@ fn bench(c: &mut Criterion) {
     let t = r.fk(&q).expect("fk").end_effector;
     let pose = rpar_sdk::Pose::new(rpar_sdk::Frame::Base, rpar_sdk::Frame::EndEffector, t);
     c.bench_function("scorbot_ik_analytic", |b| b.iter(|| r.ik(black_box(&pose), black_box(&q))));
+    // Along a pick-and-place path: the tool pointing down (the pitch joints
+    // sum to 0), seeded 0.01 rad off, as by the previous sample.
+    let q_down = [0.3, -0.5, 0.8, -0.3, 0.1];
+    let seed_down: Vec<f64> = q_down.iter().map(|v| v + 0.01).collect();
+    let pose_down = rpar_sdk::Pose::new(rpar_sdk::Frame::Base, rpar_sdk::Frame::EndEffector, r.fk(&q_down).expect("fk").end_effector);
+    c.bench_function("scorbot_ik_analytic_tool_down", |b| b.iter(|| r.ik(black_box(&pose_down), black_box(&seed_down))));
+    c.bench_function("scorbot_ik_nearest_tool_down", |b| b.iter(|| r.ik_nearest(black_box(&pose_down), black_box(&seed_down))));
     // Numerical IK from a seed 0.05 rad off the generating configuration.
     let ur5 = load_robot("ur5", &repo_assets_root()).expect("ur5");
     let q6 = [0.4, -1.1, 1.3, -0.9, 1.2, 0.3];
