@@ -1,5 +1,6 @@
 //! Runs the `plan_replan` bench's edit + re-plan N times (default 1), for
 //! callgrind: `replan_count 5` minus `replan_count 1`, over 4, is one re-plan.
+#![allow(missing_docs, clippy::unwrap_used)]
 use std::sync::Arc;
 use rpar_pipeline::plan::{Planner, repo_assets_root};
 use rpar_sdk::mode::ModeContext;

@@ -1,5 +1,6 @@
 //! Runs the `simulate` bench's RK4 case N times (default 1), for callgrind
 //! instruction counts: `sim_count 3` minus `sim_count 1`, halved, is one run.
+#![allow(missing_docs, clippy::unwrap_used)]
 use rpar_pipeline::simulate::{ControlLaw, Integrator, SimConfig, simulate};
 use rpar_pipeline::TimeSampled;
 use rpar_robot_serial::{load_robot, plugin::repo_assets_root};
