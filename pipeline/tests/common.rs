@@ -1,6 +1,9 @@
 //! Shared helpers of the pipeline tests.
 #![allow(dead_code, missing_docs, clippy::unwrap_used)]
 
+#[path = "common/cosine_move.rs"]
+pub mod cosine_move;
+
 use rpar_optim_logbarrier::joint_path_from_fns;
 use rpar_robot_serial::{SerialRobot, load_robot, plugin::repo_assets_root};
 use rpar_sdk::{JointLimit, JointPath, Limits, RobotModel};

@@ -4,6 +4,7 @@
 
 mod common;
 
+use common::cosine_move::cosine_move;
 use common::{HALF_PI, scorbot};
 use rpar_pipeline::simulate::{ControlLaw, Gains, Integrator, SimConfig, simulate};
 use rpar_pipeline::{SimError, TimeSampled};
@@ -11,23 +12,6 @@ use rpar_sdk::error::Constraint;
 use rpar_sdk::{JointLimit, JointTable, Limits, RobotModel};
 
 const UP: [f64; 5] = [0.0, -HALF_PI, 0.0, 0.0, 0.0];
-
-/// A smooth rest-to-rest move from `a` to `b` in `duration` s, sampled at `period`.
-fn cosine_move(a: [f64; 5], b: [f64; 5], duration: f64, period: f64) -> TimeSampled {
-    let count = (duration / period).round() as usize + 1;
-    let (mut q, mut qd, mut qdd) = (JointTable::zeros(count, 5), JointTable::zeros(count, 5), JointTable::zeros(count, 5));
-    let w = std::f64::consts::PI / duration;
-    for k in 0..count {
-        let t = k as f64 * period;
-        for j in 0..5 {
-            let d = b[j] - a[j];
-            q.row_mut(k)[j] = a[j] + d * 0.5 * (1.0 - (w * t).cos());
-            qd.row_mut(k)[j] = d * 0.5 * w * (w * t).sin();
-            qdd.row_mut(k)[j] = d * 0.5 * w * w * (w * t).cos();
-        }
-    }
-    TimeSampled::new(period, q, qd, qdd).unwrap()
-}
 
 #[test]
 fn a_reference_jump_halts_at_once_naming_joint_limit_and_time() {

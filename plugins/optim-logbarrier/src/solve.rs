@@ -203,27 +203,15 @@ fn solve_in_place(
 pub fn solve(prep: &Prepared, path: &JointPath, params: &OptimizerParams) -> Result<(Trajectory, Solution), PlanError> {
     coefficients::validate_params(params)?;
     with_scratch(|s| {
-        let (traj, iterations, grad_norm, certificate) = solve_with(prep, path, params, &mut s.newton, &mut s.b, &mut s.exact_b)?;
+        let (traj, iterations, grad_norm, certificate) = solve_from_start(prep, path, params, &mut s.newton, &mut s.b, &mut s.exact_b, None)?;
         Ok((traj, Solution { b: s.b.clone(), iterations, grad_norm, certificate }))
     })
 }
 
-/// Solves from `prep.start` in the buffers `ws`, `b` (b holds the solution
-/// after; `work` is the T* continuation's scratch) and builds the trajectory
-/// with its T*.
-fn solve_with(
-    prep: &Prepared,
-    path: &JointPath,
-    params: &OptimizerParams,
-    ws: &mut Workspace,
-    b: &mut Vec<f64>,
-    work: &mut ExactScratch,
-) -> Result<(Trajectory, usize, f64, Option<GapCertificate>), PlanError> {
-    solve_from_start(prep, path, params, ws, b, work, None)
-}
-
-/// [`solve_with`], started from `warm` when it gives a strictly feasible
-/// point near the optimum ([`warm_start`]); a warm solve that fails is
+/// Solves in the buffers `ws`, `b` (b holds the solution after; `work` is
+/// the T* computation's scratch) and builds the trajectory with its T*:
+/// from `warm` when it gives a strictly feasible point near the optimum
+/// ([`warm_start`]), else from `prep.start`. A warm solve that fails is
 /// repeated cold, so `warm` changes the work, never the outcome.
 fn solve_from_start(
     prep: &Prepared,
@@ -289,22 +277,22 @@ pub(crate) fn t_star_for(prep: &Prepared, traj: &Trajectory, b: &[f64], kappa_ta
 /// trajectory on the same grid, see [`warm_start`]): the same optimum to the
 /// Newton tolerance, in fewer steps after a small edit.
 pub fn optimize_warm(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams, previous: &[f64]) -> Result<Trajectory, PlanError> {
-    coefficients::validate_params(params)?;
-    with_scratch(|s| {
-        let Scratch { prep, pd, start_scratch, newton, b, exact_b } = s;
-        prep.prepare_into(robot, path, limits, params.b_start, params.b_end, pd, start_scratch)?;
-        solve_from_start(prep, path, params, newton, b, exact_b, Some(previous)).map(|(t, ..)| t)
-    })
+    optimize_from(robot, path, limits, params, Some(previous))
 }
 
 /// The whole pipeline for one κ pair: validate, evaluate, start, solve. The
 /// working memory comes from a reusable per-thread scratch (no large
 /// allocation besides the returned trajectory once a size has been seen).
 pub fn optimize(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams) -> Result<Trajectory, PlanError> {
+    optimize_from(robot, path, limits, params, None)
+}
+
+/// [`optimize`], warm-started from `previous` when given.
+fn optimize_from(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams, previous: Option<&[f64]>) -> Result<Trajectory, PlanError> {
     coefficients::validate_params(params)?;
     with_scratch(|s| {
         let Scratch { prep, pd, start_scratch, newton, b, exact_b } = s;
         prep.prepare_into(robot, path, limits, params.b_start, params.b_end, pd, start_scratch)?;
-        solve_with(prep, path, params, newton, b, exact_b).map(|(t, ..)| t)
+        solve_from_start(prep, path, params, newton, b, exact_b, previous).map(|(t, ..)| t)
     })
 }
