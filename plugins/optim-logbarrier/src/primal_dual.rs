@@ -64,7 +64,16 @@ struct Rows {
 }
 
 impl Rows {
-    fn build(&mut self, p: &BarrierProblem, w: Weights) {
+    /// The rows of `p`, less those that hold over the whole box
+    /// `0 ≤ b ≤ upper` (typically two thirds: the light wrist's torques,
+    /// joints far from their speed limit). Dropping them keeps the feasible
+    /// set: it lies in the box (`upper` bounds every feasible b_i), so a
+    /// dropped row holds at every feasible point; and the kept rows with
+    /// b ≥ 0 still imply the box, since the velocity row that sets each
+    /// `upper[i]` is tight at its corner and so is never dropped. The
+    /// optimum, the iterates' feasibility and the certificate are those
+    /// of the full problem; each step touches a third of the rows.
+    fn build(&mut self, p: &BarrierProblem, w: Weights, upper: &[f64]) {
         for v in [&mut self.ax, &mut self.ay, &mut self.c, &mut self.w] {
             v.clear();
         }
@@ -75,16 +84,29 @@ impl Rows {
             for j in 0..nd {
                 let k = i * nd + j;
                 let (al, be, g) = (p.alpha[k], p.beta[k], p.g[k]);
+                let box_ = (upper[i], upper[i + 1]);
                 if al != 0.0 || be != 0.0 {
-                    self.push(al, be, p.tau_max[j] - g, w.tau);
-                    self.push(-al, -be, g - p.tau_min[j], w.tau);
+                    self.push_unless_slack(box_, al, be, p.tau_max[j] - g, w.tau);
+                    self.push_unless_slack(box_, -al, -be, g - p.tau_min[j], w.tau);
                 }
                 if p.kv[k] != 0.0 {
-                    self.push(p.kv[k], p.kv[k], p.vmax2[j], w.vel);
+                    self.push_unless_slack(box_, p.kv[k], p.kv[k], p.vmax2[j], w.vel);
                 }
             }
         }
         self.start.push(self.ax.len());
+    }
+
+    /// Adds the row `c − ax b_i − ay b_{i+1} ≥ 0` unless its least slack
+    /// over the box `[0, bx] × [0, by]` is positive beyond round-off.
+    fn push_unless_slack(&mut self, (bx, by): (f64, f64), ax: f64, ay: f64, c: f64, w: f64) {
+        let ux = if ax > 0.0 { ax * bx } else { 0.0 };
+        let uy = if ay > 0.0 { ay * by } else { 0.0 };
+        let least = c - ux - uy;
+        // (An infinite bound gives −inf or NaN: the row is kept.)
+        if !(least > 1e-12 * (c.abs() + ux + uy)) {
+            self.push(ax, ay, c, w);
+        }
     }
 
     fn push(&mut self, ax: f64, ay: f64, c: f64, w: f64) {
@@ -395,6 +417,9 @@ pub struct DualOptimum {
     pub lower_bound: f64,
     /// Predictor–corrector steps taken.
     pub iterations: usize,
+    /// The rows it stepped with: those not slack over the whole box (see
+    /// `Rows::build`).
+    pub rows: usize,
 }
 
 /// From the barrier solution `b0` at weights `w` toward the optimum, until the
@@ -408,7 +433,7 @@ pub fn to_optimum(p: &BarrierProblem, b0: &[f64], w: Weights, upper: &[f64], rel
     if p.viscous || n < 2 || b0.len() != n + 1 || upper.len() != n + 1 {
         return None;
     }
-    s.rows.build(p, w);
+    s.rows.build(p, w, upper);
     let rows = s.rows.len();
     if rows == 0 {
         return None;
@@ -426,7 +451,7 @@ pub fn to_optimum(p: &BarrierProblem, b0: &[f64], w: Weights, upper: &[f64], rel
             return None;
         }
         if gap <= relative_gap * t {
-            return Some(DualOptimum { duration: t, lower_bound: (t - gap).max(0.0), iterations });
+            return Some(DualOptimum { duration: t, lower_bound: (t - gap).max(0.0), iterations, rows });
         }
         if iterations == MAX_ITERATIONS {
             return None;

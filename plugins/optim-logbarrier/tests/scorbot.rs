@@ -1,6 +1,8 @@
 //! The Scorbot ER-VII preset (rpar-robot-serial), N = 200.
 #![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 
+mod common;
+
 use rpar_optim_logbarrier::{joint_path_from_fns, solve::optimize};
 use rpar_robot_serial::{load_robot, plugin::repo_assets_root};
 use rpar_sdk::error::Constraint;
@@ -191,5 +193,33 @@ fn a_warm_start_from_the_previous_edit_gives_the_cold_optimum_in_fewer_steps() {
                 assert!(((t.duration - cold.duration) / cold.duration).abs() < 1e-9, "T {} vs cold {}", t.duration, cold.duration);
             }
         }
+    }
+}
+
+/// The primal–dual T* steps only with the rows that are not slack over the
+/// whole box 0 ≤ b ≤ B (on the Scorbot most of them: the massless wrist's
+/// torques, joints far from their speed bound), and still ends within its
+/// certificate of the independent SOCP optimum over every row.
+#[test]
+fn the_primal_dual_t_star_drops_the_rows_slack_over_the_box_and_keeps_the_optimum() {
+    use rpar_optim_logbarrier::exact::RELATIVE_GAP;
+    use rpar_optim_logbarrier::primal_dual::{self, DualScratch};
+    use rpar_optim_logbarrier::solve::{self, Prepared};
+    let robot = load_robot("scorbot-er7", &repo_assets_root()).unwrap();
+    let n = 60;
+    let path = scorbot_path(n);
+    for vel in [Some(5.0), None] {
+        let lim = limits(&robot, vel);
+        let prep = Prepared::new(&robot, &path, &lim, 0.0, 0.0).unwrap();
+        let all = common::midpoint_rows_with(&robot, &path, &lim);
+        let exact = common::exact_duration(n, &all, 0.0, 0.0);
+        let p = OptimizerParams { kappa_tau: 0.631, kappa_v: 2.51, ..OptimizerParams::default() };
+        let (_, sol) = solve::solve(&prep, &path, &p).unwrap();
+        let w = prep.problem.weights(p.kappa_tau, p.kappa_v);
+        let d = primal_dual::to_optimum(&prep.problem, &sol.b, w, &prep.start.upper, RELATIVE_GAP, &mut DualScratch::default()).expect("T*");
+        eprintln!("vel {vel:?}: {} of {} rows, {} steps, T* {} (exact {exact})", d.rows, all.len(), d.iterations, d.duration);
+        assert!(3 * d.rows < 2 * all.len(), "{} of {} rows kept", d.rows, all.len());
+        assert!(d.duration >= exact * (1.0 - 1e-9) && d.duration - exact <= RELATIVE_GAP * exact, "T* {} vs exact {exact}", d.duration);
+        assert!(d.lower_bound <= exact * (1.0 + 1e-9));
     }
 }

@@ -100,9 +100,14 @@ pub struct Row {
 
 /// The midpoint formulation's rows, built independently from path_dynamics.
 pub fn midpoint_rows(robot: &dyn RobotModel, path: &JointPath) -> Vec<Row> {
+    midpoint_rows_with(robot, path, robot.limits())
+}
+
+/// [`midpoint_rows`] with other limits than the robot's.
+pub fn midpoint_rows_with(robot: &dyn RobotModel, path: &JointPath, limits: &rpar_sdk::Limits) -> Vec<Row> {
     let n = path.n_segments();
     let ds = 1.0 / n as f64;
-    let lim = robot.limits().joints().to_vec();
+    let lim = limits.joints().to_vec();
     let mut rows = Vec::new();
     for i in 0..n {
         let r = 2 * i + 1;
