@@ -242,8 +242,9 @@ pub(crate) fn sort_dedupe(mut sols: Vec<Vec<f64>>, seed: &[f64]) -> Vec<JointVec
     out.into_iter().map(JointVector::from_vec).collect()
 }
 
-/// Closed-form IK of a [`FiveDofArm`] chain for `T_B_E`.
-pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, target: &Isometry3<f64>, seed: &[f64]) -> Result<Vec<JointVector>, IkError> {
+/// Closed-form IK of a [`FiveDofArm`] chain for `T_B_E`; `table` is the
+/// chain's [`FkTable`] (for the residual checks; the robot keeps one).
+pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, table: &FkTable, target: &Isometry3<f64>, seed: &[f64]) -> Result<Vec<JointVector>, IkError> {
     // The arm chain has the five joints of the D-H table.
     let offsets: [f64; 5] = std::array::from_fn(|i| chain.elements.get(i).map_or(0.0, |e| e.offset));
     // W = T_0_4 · Rz(θ₅) = base⁻¹ · T_B_E · tool⁻¹ · flange⁻¹.
@@ -253,10 +254,9 @@ pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, target: &Isometry3<f64>, 
     let mut sols = Vec::new();
     let mut worst_miss = f64::INFINITY;
     let mut limit_violation = None;
-    let table = FkTable::new(chain);
     for (th, _) in thetas {
         let mut q: Vec<f64> = th.iter().zip(&offsets).map(|(t, o)| t - o).collect();
-        let (ep, er) = polish_with(&table, chain, target, &mut q, 3);
+        let (ep, er) = polish_with(table, chain, target, &mut q, 3);
         if !(ep < IK_TOLERANCE && er < IK_TOLERANCE) {
             worst_miss = worst_miss.min(ep + er * lever.max(1e-3));
             continue;
@@ -289,11 +289,11 @@ pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, target: &Isometry3<f64>, 
 /// Otherwise, on a near-tie, and whenever the best candidate fails its polish
 /// or its range check, this falls back to [`solve_five_dof`]. The result is
 /// then always the same, to the bit.
-pub fn solve_five_dof_nearest(arm: &FiveDofArm, chain: &Chain, target: &Isometry3<f64>, seed: &[f64]) -> Result<Option<JointVector>, IkError> {
+pub fn solve_five_dof_nearest(arm: &FiveDofArm, chain: &Chain, table: &FkTable, target: &Isometry3<f64>, seed: &[f64]) -> Result<Option<JointVector>, IkError> {
     let offsets: [f64; 5] = std::array::from_fn(|i| chain.elements.get(i).map_or(0.0, |e| e.offset));
     let w = chain.base.inverse() * target * chain.tool.inverse() * chain.flange.inverse();
     let thetas = arm.solve_theta_with_defect(&w, seed[0] + offsets[0])?;
-    let full = || solve_five_dof(arm, chain, target, seed).map(|v| v.into_iter().next());
+    let full = || solve_five_dof(arm, chain, table, target, seed).map(|v| v.into_iter().next());
     // An inexact set can polish into any solution (even a copy of another
     // set's): only the full solve ranks those.
     if thetas.iter().any(|(_, defect)| *defect > EXACT_DEFECT) {
@@ -315,7 +315,7 @@ pub fn solve_five_dof_nearest(arm: &FiveDofArm, chain: &Chain, target: &Isometry
         return full();
     }
     let mut q = best.1.to_vec();
-    let (ep, er) = polish_with(&FkTable::new(chain), chain, target, &mut q, 3);
+    let (ep, er) = polish_with(table, chain, target, &mut q, 3);
     match nearest_copy(chain, &q, seed) {
         Some(c) if ep < IK_TOLERANCE && er < IK_TOLERANCE => Ok(Some(JointVector::from_column_slice(&c))),
         _ => full(),

@@ -34,6 +34,8 @@ pub struct SerialRobot {
     fast: FastChain,
     friction: Vec<Friction>,
     arm: Option<FiveDofArm>,
+    /// The FK table of the chain the closed form runs on (its residual checks).
+    arm_fk: Option<crate::kinematics::FkTable>,
     /// The D-H layout of a non-D-H chain the arm's closed form runs on
     /// (same joint variables and FK; see [`crate::dh_layout`]).
     arm_chain: Option<Chain>,
@@ -64,11 +66,13 @@ impl SerialRobot {
             ModelSource::Urdf(p) => Some(p.clone()),
             _ => None,
         };
+        let arm_fk = arm.map(|_| crate::kinematics::FkTable::new(arm_chain.as_ref().unwrap_or(&chain)));
         Ok(Self {
             fast: FastChain::new(&chain),
             friction: chain.elements.iter().map(|e| e.friction).collect(),
             chain,
             arm,
+            arm_fk,
             arm_chain,
             source,
             file,
@@ -353,17 +357,17 @@ impl RobotModel for SerialRobot {
 
     fn ik(&self, target: &Pose, seed: &[f64]) -> Result<Vec<JointVector>, IkError> {
         let t = check_target(target, seed, self.dof())?;
-        match &self.arm {
-            Some(arm) => solve_five_dof(arm, self.arm_chain(), &t, seed),
-            None => solve_dls(&self.chain, &t, seed),
+        match (&self.arm, &self.arm_fk) {
+            (Some(arm), Some(table)) => solve_five_dof(arm, self.arm_chain(), table, &t, seed),
+            _ => solve_dls(&self.chain, &t, seed),
         }
     }
 
     fn ik_nearest(&self, target: &Pose, seed: &[f64]) -> Result<Option<JointVector>, IkError> {
         let t = check_target(target, seed, self.dof())?;
-        match &self.arm {
-            Some(arm) => solve_five_dof_nearest(arm, self.arm_chain(), &t, seed),
-            None => Ok(solve_dls(&self.chain, &t, seed)?.into_iter().next()),
+        match (&self.arm, &self.arm_fk) {
+            (Some(arm), Some(table)) => solve_five_dof_nearest(arm, self.arm_chain(), table, &t, seed),
+            _ => Ok(solve_dls(&self.chain, &t, seed)?.into_iter().next()),
         }
     }
 
