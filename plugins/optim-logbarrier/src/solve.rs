@@ -61,13 +61,35 @@ impl Prepared {
         pd: &mut PathDynamics,
         start_scratch: &mut StartScratch,
     ) -> Result<(), PlanError> {
+        self.prepare_problem_into(robot, path, limits, b_start, b_end, pd)?;
+        start::feasible_start_into(&self.problem, start_scratch, &mut self.start)
+    }
+
+    /// The coefficients and the problem of [`Self::prepare_into`], without
+    /// the start (`self.start` is stale until one is set).
+    fn prepare_problem_into(&mut self, robot: &dyn RobotModel, path: &JointPath, limits: &Limits, b_start: f64, b_end: f64, pd: &mut PathDynamics) -> Result<(), PlanError> {
         if path.n_segments() < 2 && b_start == 0.0 && b_end == 0.0 {
             return Err(PlanError::InvalidPath("rest-to-rest needs N ≥ 2 segments".into()));
         }
         self.exact = OnceCell::new();
         self.coef.evaluate_into(robot, path, limits, Sampling::Midpoints, pd)?;
         self.problem.rebuild(&self.coef, b_start, b_end);
-        start::feasible_start_into(&self.problem, start_scratch, &mut self.start)
+        Ok(())
+    }
+
+    /// Takes `hint` as the start when it is strictly feasible for this
+    /// problem with its end values (a warm start after a small edit usually
+    /// is): no feasibility pass is needed then, only the bounds B.
+    fn adopt_start(&mut self, hint: &[f64]) -> bool {
+        let (p, n) = (&self.problem, self.problem.n);
+        if hint.len() != n + 1 || hint[0] != p.b_start || hint[n] != p.b_end || !p.is_strictly_feasible(hint) {
+            return false;
+        }
+        self.start.b.clear();
+        self.start.b.extend_from_slice(hint);
+        start::velocity_upper_bounds_into(p, &mut self.start.upper);
+        self.start.margin = 0.0;
+        true
     }
 
     fn capacity_bytes(&self) -> usize {
@@ -203,7 +225,7 @@ fn solve_in_place(
 pub fn solve(prep: &Prepared, path: &JointPath, params: &OptimizerParams) -> Result<(Trajectory, Solution), PlanError> {
     coefficients::validate_params(params)?;
     with_scratch(|s| {
-        let (traj, iterations, grad_norm, certificate) = solve_from_start(prep, path, params, &mut s.newton, &mut s.b, &mut s.exact_b, None)?;
+        let (traj, iterations, grad_norm, certificate) = solve_from_start(prep, path, params, &mut s.newton, &mut s.b, &mut s.exact_b, None, false)?;
         Ok((traj, Solution { b: s.b.clone(), iterations, grad_norm, certificate }))
     })
 }
@@ -211,8 +233,9 @@ pub fn solve(prep: &Prepared, path: &JointPath, params: &OptimizerParams) -> Res
 /// Solves in the buffers `ws`, `b` (b holds the solution after; `work` is
 /// the T* computation's scratch) and builds the trajectory with its T*:
 /// from `warm` when it gives a strictly feasible point near the optimum
-/// ([`warm_start`]), else from `prep.start`. A warm solve that fails is
-/// repeated cold, so `warm` changes the work, never the outcome.
+/// ([`warm_start`]), else from `prep.start` (itself near the optimum when
+/// `start_is_warm`: one Newton stage at the final κ). A warm solve that
+/// fails is repeated cold, so `warm` changes the work, never the outcome.
 fn solve_from_start(
     prep: &Prepared,
     path: &JointPath,
@@ -221,6 +244,7 @@ fn solve_from_start(
     b: &mut Vec<f64>,
     work: &mut ExactScratch,
     warm: Option<&[f64]>,
+    start_is_warm: bool,
 ) -> Result<(Trajectory, usize, f64, Option<GapCertificate>), PlanError> {
     let mut solved = None;
     if let Some(previous) = warm
@@ -233,7 +257,7 @@ fn solve_from_start(
         None => {
             b.clear();
             b.extend_from_slice(&prep.start.b);
-            solve_in_place(prep, b, params.kappa_tau, params.kappa_v, params, false, ws)?
+            solve_in_place(prep, b, params.kappa_tau, params.kappa_v, params, start_is_warm, ws)?
         }
     };
     let mut traj = output::build_trajectory(path, &prep.coef, b, iterations, certificate.map(|c| c.lower_bound));
@@ -292,7 +316,16 @@ fn optimize_from(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, para
     coefficients::validate_params(params)?;
     with_scratch(|s| {
         let Scratch { prep, pd, start_scratch, newton, b, exact_b } = s;
-        prep.prepare_into(robot, path, limits, params.b_start, params.b_end, pd, start_scratch)?;
-        solve_from_start(prep, path, params, newton, b, exact_b, previous).map(|(t, ..)| t)
+        prep.prepare_problem_into(robot, path, limits, params.b_start, params.b_end, pd)?;
+        // A strictly feasible hint is the start itself; otherwise (or if
+        // Newton fails from it) the feasible start, then the blend.
+        if let Some(hint) = previous
+            && prep.adopt_start(hint)
+            && let Ok(r) = solve_from_start(prep, path, params, newton, b, exact_b, None, true)
+        {
+            return Ok(r.0);
+        }
+        start::feasible_start_into(&prep.problem, start_scratch, &mut prep.start)?;
+        solve_from_start(prep, path, params, newton, b, exact_b, previous, false).map(|(t, ..)| t)
     })
 }

@@ -41,7 +41,7 @@ pub struct Start {
     /// Upper bounds `B_i` on b_i over the feasible set (may be `inf`), from
     /// [`velocity_upper_bounds`].
     pub upper: Vec<f64>,
-    /// The margin θ that produced it.
+    /// The margin θ that produced it (0 for a warm hint taken as it is).
     pub margin: f64,
 }
 
