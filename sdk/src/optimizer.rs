@@ -78,9 +78,10 @@ pub trait Optimizer: Send + Sync {
     /// [`optimize`](Self::optimize) with a hint: `previous_b`, the profile
     /// b = ṡ² ([`Trajectory::b`]) of an earlier solve on a nearby path with
     /// the same number of segments (before one control-point edit). An
-    /// optimiser may start from it; the result must be the one `optimize`
-    /// gives, to the optimiser's own tolerance, whatever the hint (another
-    /// grid, infeasible, garbage). Default: the hint is ignored.
+    /// optimiser may start from it; where `optimize` succeeds, the result
+    /// must be the one it gives, to the optimiser's own tolerance, whatever
+    /// the hint (another grid, infeasible, garbage), and a hint must never
+    /// turn a success into an error. Default: the hint is ignored.
     fn optimize_warm(
         &self,
         robot: &dyn RobotModel,

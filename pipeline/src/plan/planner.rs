@@ -189,15 +189,15 @@ impl Planner {
     }
 
     /// Fit → samples → checks → joint path → optimise (κ of the task) →
-    /// simulate. Nothing is written. After the first, each call warm-starts
+    /// simulate. No file is written. After the first, each call warm-starts
     /// the optimiser from the previous call's trajectory
     /// ([`PlanContext::replan_warm`]), as an editor re-plans after each edit.
     pub fn replan(&self) -> Result<Replan, PlanFailure> {
-        let mut last = self.last_b.lock().unwrap_or_else(|e| e.into_inner());
-        let previous = (!last.is_empty()).then_some(&last[..]);
-        let r = self.plan_context().replan_warm(&*self.mode, !self.task.sim.skip, previous)?;
+        // Copied out: the lock is not held while planning.
+        let previous = self.last_b.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        let r = self.plan_context().replan_warm(&*self.mode, !self.task.sim.skip, (!previous.is_empty()).then_some(&previous[..]))?;
         if let Some((_, traj, _)) = &r.plan {
-            last.clone_from(&traj.b);
+            self.last_b.lock().unwrap_or_else(|e| e.into_inner()).clone_from(&traj.b);
         }
         Ok(r)
     }

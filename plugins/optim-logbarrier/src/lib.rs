@@ -66,9 +66,11 @@ impl Optimizer for LogBarrierOptimizer {
         solve::optimize(robot, path, limits, params)
     }
 
-    /// Newton starts from `previous_b` pulled into the new problem's interior
-    /// (see `solve::warm_start`), at the final κ directly; a hint that does
-    /// not fit, or a warm solve that fails, gives the cold solve.
+    /// Newton starts at the final κ directly from `previous_b`: as it is when
+    /// it is strictly feasible for the new problem (no feasibility pass),
+    /// else pulled into the interior from the feasible start
+    /// (`solve::warm_start`); a hint that does not fit, or a warm solve that
+    /// fails, gives the cold solve.
     fn optimize_warm(&self, robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams, previous_b: &[f64]) -> Result<Trajectory, PlanError> {
         solve::optimize_warm(robot, path, limits, params, previous_b)
     }

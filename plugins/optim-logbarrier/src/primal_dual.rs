@@ -35,6 +35,7 @@
 #![allow(clippy::needless_range_loop)] // index k ties b, the residual and the bounds together
 
 use crate::barrier::{BarrierProblem, Weights, segment_time_derivatives};
+use crate::start;
 use crate::gap;
 use crate::tridiagonal;
 
@@ -50,11 +51,14 @@ const TO_BOUNDARY: f64 = 0.995;
 /// The rows that constrain b, as structure of arrays grouped by segment:
 /// the rows `start[i] .. start[i + 1]` are `s_r = c_r − ax_r b_i − ay_r b_{i+1}`
 /// (a torque row with α = β = 0 or a velocity row with kv = 0 is constant
-/// and left out). Each pass sums a segment's rows in registers before it
+/// and left out, and so is a row slack over the whole box of the velocity
+/// bounds, see [`Rows::build`]). Each pass sums a segment's rows in registers before it
 /// touches b's arrays: a scatter per row would chain every row of a segment
 /// through one memory cell.
 #[derive(Clone, Debug, Default)]
 struct Rows {
+    /// The velocity bounds B of the row dropping (scratch).
+    bounds: Vec<f64>,
     start: Vec<usize>,
     ax: Vec<f64>,
     ay: Vec<f64>,
@@ -64,16 +68,19 @@ struct Rows {
 }
 
 impl Rows {
-    /// The rows of `p`, less those that hold over the whole box
-    /// `0 ≤ b ≤ upper` (typically two thirds: the light wrist's torques,
-    /// joints far from their speed limit). Dropping them keeps the feasible
-    /// set: it lies in the box (`upper` bounds every feasible b_i), so a
-    /// dropped row holds at every feasible point; and the kept rows with
-    /// b ≥ 0 still imply the box, since the velocity row that sets each
-    /// `upper[i]` is tight at its corner and so is never dropped. The
-    /// optimum, the iterates' feasibility and the certificate are those
-    /// of the full problem; each step touches a third of the rows.
-    fn build(&mut self, p: &BarrierProblem, w: Weights, upper: &[f64]) {
+    /// The rows of `p`, less those that hold over the whole box `0 ≤ b ≤ B`
+    /// of the velocity bounds ([`start::velocity_upper_bounds`], formed
+    /// here: the argument needs exactly these bounds). Typically two thirds
+    /// drop: the light wrist's torques, joints far from their speed limit.
+    /// Dropping them keeps the feasible set: it lies in the box (B bounds
+    /// every feasible b_i), so a dropped row holds at every feasible point;
+    /// and the kept rows with b ≥ 0 still imply the box, since the velocity
+    /// row that sets each B_i is tight at the box's corner and so is never
+    /// dropped. The optimum, the iterates' feasibility and the certificate
+    /// are those of the full problem; each step touches a third of the rows.
+    fn build(&mut self, p: &BarrierProblem, w: Weights) {
+        start::velocity_upper_bounds_into(p, &mut self.bounds);
+        let upper = std::mem::take(&mut self.bounds);
         for v in [&mut self.ax, &mut self.ay, &mut self.c, &mut self.w] {
             v.clear();
         }
@@ -95,6 +102,7 @@ impl Rows {
             }
         }
         self.start.push(self.ax.len());
+        self.bounds = upper;
     }
 
     /// Adds the row `c − ax b_i − ay b_{i+1} ≥ 0` unless its least slack
@@ -104,9 +112,10 @@ impl Rows {
         let uy = if ay > 0.0 { ay * by } else { 0.0 };
         let least = c - ux - uy;
         // (An infinite bound gives −inf or NaN: the row is kept.)
-        if !(least > 1e-12 * (c.abs() + ux + uy)) {
-            self.push(ax, ay, c, w);
+        if least > 1e-12 * (c.abs() + ux + uy) {
+            return;
         }
+        self.push(ax, ay, c, w);
     }
 
     fn push(&mut self, ax: f64, ay: f64, c: f64, w: f64) {
@@ -127,7 +136,7 @@ impl Rows {
     }
 
     fn capacity_bytes(&self) -> usize {
-        self.start.capacity() * size_of::<usize>() + (self.ax.capacity() + self.ay.capacity() + self.c.capacity() + self.w.capacity()) * size_of::<f64>()
+        self.start.capacity() * size_of::<usize>() + (self.bounds.capacity() + self.ax.capacity() + self.ay.capacity() + self.c.capacity() + self.w.capacity()) * size_of::<f64>()
     }
 }
 
@@ -423,8 +432,9 @@ pub struct DualOptimum {
 }
 
 /// From the barrier solution `b0` at weights `w` toward the optimum, until the
-/// certified gap is at most `relative_gap` of the duration. `upper`: the
-/// feasible set's bounds on every b_i. `None` if there is no certificate
+/// certified gap is at most `relative_gap` of the duration. `upper`: bounds
+/// on every feasible b_i (the box of the certificate's residual term).
+/// `None` if there is no certificate
 /// (viscous friction, unbounded b_i), a system is singular, or the target is
 /// not met in [`MAX_ITERATIONS`] steps (the caller then falls back to the
 /// barrier continuation).
@@ -433,7 +443,7 @@ pub fn to_optimum(p: &BarrierProblem, b0: &[f64], w: Weights, upper: &[f64], rel
     if p.viscous || n < 2 || b0.len() != n + 1 || upper.len() != n + 1 {
         return None;
     }
-    s.rows.build(p, w, upper);
+    s.rows.build(p, w);
     let rows = s.rows.len();
     if rows == 0 {
         return None;

@@ -85,9 +85,14 @@ impl Prepared {
         if hint.len() != n + 1 || hint[0] != p.b_start || hint[n] != p.b_end || !p.is_strictly_feasible(hint) {
             return false;
         }
+        start::velocity_upper_bounds_into(p, &mut self.start.upper);
+        // Unbounded b_i (the path stands still there): the feasibility pass
+        // reports it, as for a cold solve.
+        if self.start.upper[1..n].iter().any(|u| !u.is_finite()) {
+            return false;
+        }
         self.start.b.clear();
         self.start.b.extend_from_slice(hint);
-        start::velocity_upper_bounds_into(p, &mut self.start.upper);
         self.start.margin = 0.0;
         true
     }
@@ -225,17 +230,28 @@ fn solve_in_place(
 pub fn solve(prep: &Prepared, path: &JointPath, params: &OptimizerParams) -> Result<(Trajectory, Solution), PlanError> {
     coefficients::validate_params(params)?;
     with_scratch(|s| {
-        let (traj, iterations, grad_norm, certificate) = solve_from_start(prep, path, params, &mut s.newton, &mut s.b, &mut s.exact_b, None, false)?;
+        let (traj, iterations, grad_norm, certificate) = solve_from_start(prep, path, params, &mut s.newton, &mut s.b, &mut s.exact_b, Begin::Cold)?;
         Ok((traj, Solution { b: s.b.clone(), iterations, grad_norm, certificate }))
     })
 }
 
+/// Where a solve starts.
+#[derive(Clone, Copy, Debug)]
+enum Begin<'a> {
+    /// `prep.start`, far from the optimum: κ continuation stages first.
+    Cold,
+    /// `prep.start` is a warm hint taken as it is: one Newton stage at the final κ.
+    Adopted,
+    /// The blend of `prep.start` toward this hint ([`warm_start`]), one stage.
+    Blend(&'a [f64]),
+}
+
 /// Solves in the buffers `ws`, `b` (b holds the solution after; `work` is
-/// the T* computation's scratch) and builds the trajectory with its T*:
-/// from `warm` when it gives a strictly feasible point near the optimum
-/// ([`warm_start`]), else from `prep.start` (itself near the optimum when
-/// `start_is_warm`: one Newton stage at the final κ). A warm solve that
-/// fails is repeated cold, so `warm` changes the work, never the outcome.
+/// the T* computation's scratch) from `begin`, and builds the trajectory with
+/// its T*. A warm solve that fails is repeated cold, so a hint never turns a
+/// solvable path into an error. (The converse: a strictly feasible hint
+/// proves an interior that the cold start's search may miss on a very thin
+/// feasible set.)
 fn solve_from_start(
     prep: &Prepared,
     path: &JointPath,
@@ -243,11 +259,10 @@ fn solve_from_start(
     ws: &mut Workspace,
     b: &mut Vec<f64>,
     work: &mut ExactScratch,
-    warm: Option<&[f64]>,
-    start_is_warm: bool,
+    begin: Begin<'_>,
 ) -> Result<(Trajectory, usize, f64, Option<GapCertificate>), PlanError> {
     let mut solved = None;
-    if let Some(previous) = warm
+    if let Begin::Blend(previous) = begin
         && warm_start(&prep.problem, &prep.start.b, previous, b)
     {
         solved = solve_in_place(prep, b, params.kappa_tau, params.kappa_v, params, true, ws).ok();
@@ -257,7 +272,7 @@ fn solve_from_start(
         None => {
             b.clear();
             b.extend_from_slice(&prep.start.b);
-            solve_in_place(prep, b, params.kappa_tau, params.kappa_v, params, start_is_warm, ws)?
+            solve_in_place(prep, b, params.kappa_tau, params.kappa_v, params, matches!(begin, Begin::Adopted), ws)?
         }
     };
     let mut traj = output::build_trajectory(path, &prep.coef, b, iterations, certificate.map(|c| c.lower_bound));
@@ -321,11 +336,12 @@ fn optimize_from(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, para
         // Newton fails from it) the feasible start, then the blend.
         if let Some(hint) = previous
             && prep.adopt_start(hint)
-            && let Ok(r) = solve_from_start(prep, path, params, newton, b, exact_b, None, true)
+            && let Ok(r) = solve_from_start(prep, path, params, newton, b, exact_b, Begin::Adopted)
         {
             return Ok(r.0);
         }
         start::feasible_start_into(&prep.problem, start_scratch, &mut prep.start)?;
-        solve_from_start(prep, path, params, newton, b, exact_b, previous, false).map(|(t, ..)| t)
+        let begin = previous.map_or(Begin::Cold, Begin::Blend);
+        solve_from_start(prep, path, params, newton, b, exact_b, begin).map(|(t, ..)| t)
     })
 }

@@ -283,12 +283,14 @@ pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, table: &FkTable, target: 
 /// Along a path (one IK per sample, seeded by the previous one) this is the
 /// call that matters, at about half the cost.
 ///
-/// When every candidate is exact (the orientation reachable on both sides of
-/// the base, as for a tool pointing down), polishing moves each by round-off
-/// only, so the ranking is that of the full solve except for near-ties.
-/// Otherwise, on a near-tie, and whenever the best candidate fails its polish
-/// or its range check, this falls back to [`solve_five_dof`]. The result is
-/// then always the same, to the bit.
+/// It takes that short way only where the ranking cannot differ from the
+/// full solve's: every candidate exact (the orientation reachable on both
+/// sides of the base, as for a tool pointing down, so a polish moves it by
+/// round-off only); no copy within [`AMBIGUOUS`] of a joint limit (a polish
+/// could move it across) and no two copies of a joint within [`AMBIGUOUS`]
+/// of the same distance to the seed; the best candidate ahead of the next by
+/// more than that, before and after its polish, which it must pass. Anywhere
+/// else it falls back to [`solve_five_dof`].
 pub fn solve_five_dof_nearest(arm: &FiveDofArm, chain: &Chain, table: &FkTable, target: &Isometry3<f64>, seed: &[f64]) -> Result<Option<JointVector>, IkError> {
     let offsets: [f64; 5] = std::array::from_fn(|i| chain.elements.get(i).map_or(0.0, |e| e.offset));
     let w = chain.base.inverse() * target * chain.tool.inverse() * chain.flange.inverse();
@@ -299,11 +301,14 @@ pub fn solve_five_dof_nearest(arm: &FiveDofArm, chain: &Chain, table: &FkTable, 
     if thetas.iter().any(|(_, defect)| *defect > EXACT_DEFECT) {
         return full();
     }
+    let tie = |a: f64, b: f64| (a - b).abs() <= AMBIGUOUS * (1.0 + a.min(b));
     // (squared distance to the seed of the nearest copy, candidate).
     let (mut best, mut second) = ((f64::INFINITY, [0.0; 5]), f64::INFINITY);
     for (th, _) in &thetas {
         let q: [f64; 5] = std::array::from_fn(|i| th[i] - offsets[i]);
-        let Some(d) = nearest_copy(chain, &q, seed).map(|c| distance_sq(&c, seed)) else { continue };
+        let Some(copy) = nearest_copy(chain, &q, seed) else { return full() };
+        let Some(c) = copy else { continue };
+        let d = distance_sq(&c, seed);
         if d < best.0 {
             (best, second) = ((d, q), best.0);
         } else {
@@ -311,13 +316,13 @@ pub fn solve_five_dof_nearest(arm: &FiveDofArm, chain: &Chain, table: &FkTable, 
         }
     }
     // A near-tie could rank the other way after polishing.
-    if !best.0.is_finite() || second - best.0 <= 1e-9 * (1.0 + best.0) {
+    if !best.0.is_finite() || tie(best.0, second) {
         return full();
     }
     let mut q = best.1.to_vec();
     let (ep, er) = polish_with(table, chain, target, &mut q, 3);
     match nearest_copy(chain, &q, seed) {
-        Some(c) if ep < IK_TOLERANCE && er < IK_TOLERANCE => Ok(Some(JointVector::from_column_slice(&c))),
+        Some(Some(c)) if ep < IK_TOLERANCE && er < IK_TOLERANCE && distance_sq(&c, seed) < second && !tie(distance_sq(&c, seed), second) => Ok(Some(JointVector::from_column_slice(&c))),
         _ => full(),
     }
 }
@@ -326,28 +331,53 @@ pub fn solve_five_dof_nearest(arm: &FiveDofArm, chain: &Chain, table: &FkTable, 
 /// polish changes it by round-off only).
 const EXACT_DEFECT: f64 = 1e-12;
 
+/// Closer than this (rad, m, or relative for squared distances) counts as a
+/// tie the polish or round-off could break either way.
+const AMBIGUOUS: f64 = 1e-9;
+
 /// Per joint, the copy of [`range_variants`] nearest `seed` (the set of
-/// their product nearest `seed`, since the distance is a sum over joints);
-/// `None` if some joint has no copy in its range.
-fn nearest_copy(chain: &Chain, q: &[f64], seed: &[f64]) -> Option<[f64; 5]> {
+/// their product nearest `seed`, since the distance is a sum over joints):
+/// `Some(None)` if some joint has no copy in its range, and `None` if the
+/// choice is ambiguous (a copy within [`AMBIGUOUS`] of a limit, two copies
+/// that near the same distance).
+fn nearest_copy(chain: &Chain, q: &[f64], seed: &[f64]) -> Option<Option<[f64; 5]>> {
     let tau = std::f64::consts::TAU;
     let mut out = [0.0; 5];
+    let mut in_range = true;
     for (j, ((&v, l), &s)) in q.iter().zip(chain.limits.joints()).zip(seed).enumerate().take(5) {
-        out[j] = if chain.elements[j].kind == crate::chain::JointKind::Revolute {
-            // The same sums as range_variants, so the same bits; the first on a tie.
-            let mut best: Option<f64> = None;
-            for k in -2..=2 {
-                let x = v + tau * f64::from(k);
-                if l.contains_position(x) && best.is_none_or(|b| (x - s).abs() < (b - s).abs()) {
-                    best = Some(x);
-                }
+        // Copy `x` against the range and the best so far: `Err` if the
+        // choice is ambiguous. Most copies are far outside (one test; NaN
+        // is outside too).
+        let consider = |x: f64, best: Option<f64>| -> Result<Option<f64>, ()> {
+            let (below, above) = (x - l.position_min, l.position_max - x);
+            if !(below >= -AMBIGUOUS && above >= -AMBIGUOUS) {
+                return Ok(best);
             }
-            best?
-        } else {
-            Some(v).filter(|&x| l.contains_position(x))?
+            if below <= AMBIGUOUS || above <= AMBIGUOUS {
+                return Err(());
+            }
+            match best {
+                Some(b) if ((x - s).abs() - (b - s).abs()).abs() <= AMBIGUOUS => Err(()),
+                Some(b) if (x - s).abs() >= (b - s).abs() => Ok(Some(b)),
+                _ => Ok(Some(x)),
+            }
         };
+        // The same sums as range_variants, so the same bits (v itself for a
+        // prismatic joint); the first on a tie.
+        let mut best = None;
+        if chain.elements[j].kind == crate::chain::JointKind::Revolute {
+            for k in [-2.0, -1.0, 0.0, 1.0, 2.0] {
+                best = consider(v + tau * k, best).ok()?;
+            }
+        } else {
+            best = consider(v, best).ok()?;
+        }
+        match best {
+            Some(x) => out[j] = x,
+            None => in_range = false,
+        }
     }
-    Some(out)
+    Some(in_range.then_some(out))
 }
 
 fn distance_sq(a: &[f64], b: &[f64]) -> f64 {
