@@ -553,3 +553,38 @@ pub fn run_plan_job(context: &PlanContext, mode: &dyn InteractionMode, ladder: b
     let duration = replan.plan.as_ref().map(|(_, t, _)| t.duration);
     Ok(PlanOutcome { summary, duration, replan: Some(Arc::new(replan)), ladder: rungs, compute_ms: t0.elapsed().as_secs_f64() * 1e3, tuning, cancelled })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planning_panels::tests::planned_outcome;
+
+    fn trajectory(o: &PlanOutcome) -> &rpar_sdk::Trajectory {
+        &o.replan.as_ref().expect("planned").plan.as_ref().expect("a trajectory").1
+    }
+
+    /// The next plan job starts the optimiser from the newest plan's b
+    /// profile (the current one, else the one shown greyed out), and the
+    /// warm job gives the cold job's trajectory in fewer Newton steps.
+    #[test]
+    fn the_plan_job_warm_starts_from_the_newest_plan() {
+        let (_, planned) = planned_outcome("case1-pick-and-place.ron");
+        let b = trajectory(&planned).b.clone();
+        let mut state = PlanState::default();
+        assert_eq!(newest_profile(&state), None);
+        state.current = Some((2, Err("planning failed".into())));
+        assert_eq!(newest_profile(&state), None);
+        state.previous = Some((1, Ok(planned.clone())));
+        assert_eq!(newest_profile(&state), Some(b.clone()), "the greyed-out plan when the current one failed");
+        state.current = Some((2, Ok(planned.clone())));
+        assert_eq!(newest_profile(&state), Some(b.clone()));
+
+        let root = crate::assets::assets_root();
+        let registry = crate::builtins::builtin_registry(&root);
+        let (_, planner) = rpar_pipeline::session::Session::open(&root.join("tasks/case1-pick-and-place.ron"), &registry).expect("task opens");
+        let warm = run_plan_job(&planner.plan_context(), &*planner.mode, false, false, Some(&b), &Progress::new()).expect("warm job");
+        let (cold, warm) = (trajectory(&planned), trajectory(&warm));
+        assert!(((warm.duration - cold.duration) / cold.duration).abs() < 1e-9, "T warm {} cold {}", warm.duration, cold.duration);
+        assert!(warm.iterations < cold.iterations, "warm {} vs cold {} Newton steps", warm.iterations, cold.iterations);
+    }
+}
