@@ -63,13 +63,6 @@ impl FiveDofArm {
         &self.rows
     }
 
-    /// All closed-form D-H angle sets θ (not yet offset, wrapped or range
-    /// filtered) for the D-H frame-4 pose `w = T_0_4 · Rz(θ₅)`; `seed_theta1`
-    /// resolves the base-axis singularity.
-    pub fn solve_theta(&self, w: &Isometry3<f64>, seed_theta1: f64) -> Result<Vec<[f64; 5]>, IkError> {
-        Ok(self.solve_theta_with_defect(w, seed_theta1)?.into_iter().map(|(t, _)| t).collect())
-    }
-
     /// `R_iᵀ v` for row `i` (0-based) at the joint angle with sine `s`, cosine
     /// `c`: `R_i = Rz(θ) Rx(α)`, so `Rz(θ)ᵀ` first, then `Rx(α)ᵀ`.
     #[inline]
@@ -79,12 +72,14 @@ impl FiveDofArm {
         Vector3::new(x, ca * y + sa * v.z, ca * v.z - sa * y)
     }
 
-    /// [`solve_theta`](Self::solve_theta) with each set's orientation defect:
+    /// All closed-form D-H angle sets θ (not yet offset, wrapped or range
+    /// filtered) for the D-H frame-4 pose `w = T_0_4 · Rz(θ₅)`; `seed_theta1`
+    /// resolves the base-axis singularity. Each with its orientation defect:
     /// how far (as a sine) the target's z₄ lies outside the arm plane of the
     /// set's θ₁. The position is exact by construction, so a set with a
     /// defect at round-off is an exact solution; a larger one is only a
     /// start for the polish.
-    pub fn solve_theta_with_defect(&self, w: &Isometry3<f64>, seed_theta1: f64) -> Result<Vec<([f64; 5], f64)>, IkError> {
+    pub fn solve_theta(&self, w: &Isometry3<f64>, seed_theta1: f64) -> Result<Vec<([f64; 5], f64)>, IkError> {
         let [r1, r2, r3, _, _] = self.rows;
         let o4 = w.translation.vector;
         let z4 = w.rotation * Vector3::z();
@@ -245,17 +240,13 @@ pub(crate) fn sort_dedupe(mut sols: Vec<Vec<f64>>, seed: &[f64]) -> Vec<JointVec
 /// Closed-form IK of a [`FiveDofArm`] chain for `T_B_E`; `table` is the
 /// chain's [`FkTable`] (for the residual checks; the robot keeps one).
 pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, table: &FkTable, target: &Isometry3<f64>, seed: &[f64]) -> Result<Vec<JointVector>, IkError> {
-    // The arm chain has the five joints of the D-H table.
-    let offsets: [f64; 5] = std::array::from_fn(|i| chain.elements.get(i).map_or(0.0, |e| e.offset));
-    // W = T_0_4 · Rz(θ₅) = base⁻¹ · T_B_E · tool⁻¹ · flange⁻¹.
-    let w = chain.base.inverse() * target * chain.tool.inverse() * chain.flange.inverse();
-    let thetas = arm.solve_theta_with_defect(&w, seed[0] + offsets[0])?;
+    let sets = joint_sets(arm, chain, target, seed)?;
     let lever = chain.flange.translation.vector.norm() + chain.tool.translation.vector.norm();
     let mut sols = Vec::new();
     let mut worst_miss = f64::INFINITY;
     let mut limit_violation = None;
-    for (th, _) in thetas {
-        let mut q: Vec<f64> = th.iter().zip(&offsets).map(|(t, o)| t - o).collect();
+    for (set, _) in sets {
+        let mut q = set.to_vec();
         let (ep, er) = polish_with(table, chain, target, &mut q, 3);
         if !(ep < IK_TOLERANCE && er < IK_TOLERANCE) {
             worst_miss = worst_miss.min(ep + er * lever.max(1e-3));
@@ -292,20 +283,17 @@ pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, table: &FkTable, target: 
 /// more than that, before and after its polish, which it must pass. Anywhere
 /// else it falls back to [`solve_five_dof`].
 pub fn solve_five_dof_nearest(arm: &FiveDofArm, chain: &Chain, table: &FkTable, target: &Isometry3<f64>, seed: &[f64]) -> Result<Option<JointVector>, IkError> {
-    let offsets: [f64; 5] = std::array::from_fn(|i| chain.elements.get(i).map_or(0.0, |e| e.offset));
-    let w = chain.base.inverse() * target * chain.tool.inverse() * chain.flange.inverse();
-    let thetas = arm.solve_theta_with_defect(&w, seed[0] + offsets[0])?;
+    let sets = joint_sets(arm, chain, target, seed)?;
     let full = || solve_five_dof(arm, chain, table, target, seed).map(|v| v.into_iter().next());
     // An inexact set can polish into any solution (even a copy of another
     // set's): only the full solve ranks those.
-    if thetas.iter().any(|(_, defect)| *defect > EXACT_DEFECT) {
+    if sets.iter().any(|(_, defect)| *defect > EXACT_DEFECT) {
         return full();
     }
     let tie = |a: f64, b: f64| (a - b).abs() <= AMBIGUOUS * (1.0 + a.min(b));
     // (squared distance to the seed of the nearest copy, candidate).
     let (mut best, mut second) = ((f64::INFINITY, [0.0; 5]), f64::INFINITY);
-    for (th, _) in &thetas {
-        let q: [f64; 5] = std::array::from_fn(|i| th[i] - offsets[i]);
+    for &(q, _) in &sets {
         let Some(copy) = nearest_copy(chain, &q, seed) else { return full() };
         let Some(c) = copy else { continue };
         let d = distance_sq(&c, seed);
@@ -325,6 +313,18 @@ pub fn solve_five_dof_nearest(arm: &FiveDofArm, chain: &Chain, table: &FkTable, 
         Some(Some(c)) if ep < IK_TOLERANCE && er < IK_TOLERANCE && distance_sq(&c, seed) < second && !tie(distance_sq(&c, seed), second) => Ok(Some(JointVector::from_column_slice(&c))),
         _ => full(),
     }
+}
+
+/// The closed-form sets of [`FiveDofArm::solve_theta`] for `T_B_E` as joint
+/// values (θ less each joint's offset; not wrapped or range filtered), each
+/// with its orientation defect.
+fn joint_sets(arm: &FiveDofArm, chain: &Chain, target: &Isometry3<f64>, seed: &[f64]) -> Result<Vec<([f64; 5], f64)>, IkError> {
+    // The arm chain has the five joints of the D-H table.
+    let offsets: [f64; 5] = std::array::from_fn(|i| chain.elements.get(i).map_or(0.0, |e| e.offset));
+    // W = T_0_4 · Rz(θ₅) = base⁻¹ · T_B_E · tool⁻¹ · flange⁻¹.
+    let w = chain.base.inverse() * target * chain.tool.inverse() * chain.flange.inverse();
+    let sets = arm.solve_theta(&w, seed[0] + offsets[0])?;
+    Ok(sets.into_iter().map(|(th, defect)| (std::array::from_fn(|i| th[i] - offsets[i]), defect)).collect())
 }
 
 /// The orientation defect below which a closed-form set is exact (its

@@ -27,15 +27,21 @@ pub enum ModelSource {
     Code,
 }
 
+/// The closed-form IK of a Scorbot-type arm: its structure and the FK table
+/// of the chain it runs on (the candidates' residual checks).
+#[derive(Clone, Debug)]
+struct ClosedForm {
+    arm: FiveDofArm,
+    fk: crate::kinematics::FkTable,
+}
+
 /// A serial-chain robot: kinematics, IK, dynamics, limits and geometry.
 #[derive(Clone, Debug)]
 pub struct SerialRobot {
     chain: Chain,
     fast: FastChain,
     friction: Vec<Friction>,
-    arm: Option<FiveDofArm>,
-    /// The FK table of the chain the closed form runs on (its residual checks).
-    arm_fk: Option<crate::kinematics::FkTable>,
+    closed_form: Option<ClosedForm>,
     /// The D-H layout of a non-D-H chain the arm's closed form runs on
     /// (same joint variables and FK; see [`crate::dh_layout`]).
     arm_chain: Option<Chain>,
@@ -66,13 +72,12 @@ impl SerialRobot {
             ModelSource::Urdf(p) => Some(p.clone()),
             _ => None,
         };
-        let arm_fk = arm.map(|_| crate::kinematics::FkTable::new(arm_chain.as_ref().unwrap_or(&chain)));
+        let closed_form = arm.map(|arm| ClosedForm { arm, fk: crate::kinematics::FkTable::new(arm_chain.as_ref().unwrap_or(&chain)) });
         Ok(Self {
             fast: FastChain::new(&chain),
             friction: chain.elements.iter().map(|e| e.friction).collect(),
             chain,
-            arm,
-            arm_fk,
+            closed_form,
             arm_chain,
             source,
             file,
@@ -182,7 +187,7 @@ impl SerialRobot {
     /// The closed-form arm structure, when the model has one (the Scorbot
     /// does, from its robot.ron or from a URDF with the same layout).
     pub fn five_dof_arm(&self) -> Option<&FiveDofArm> {
-        self.arm.as_ref()
+        self.closed_form.as_ref().map(|c| &c.arm)
     }
 
     /// The D-H description as `robot.ron` text (D-H models only).
@@ -216,14 +221,14 @@ impl SerialRobot {
     /// The arm plane Π₀ of a Scorbot-type arm (§5.3.1): `T_B_0` and the
     /// signed lateral offset k·δ.
     pub fn arm_plane(&self) -> Option<rpar_sdk::ArmPlane> {
-        let arm = self.arm.as_ref()?;
+        let arm = self.five_dof_arm()?;
         let k1 = -arm.rows()[0].alpha.sin();
         Some(rpar_sdk::ArmPlane { base: self.arm_chain().base, lateral_offset: arm.delta * k1 })
     }
 
     /// The §5.3.1 reduced-wrist mapping of `target` (`T_B_E`).
     pub fn reduce_pose(&self, target: &Isometry3<f64>) -> Result<Isometry3<f64>, WristMapError> {
-        let arm = self.arm.ok_or(WristMapError::NotReducedWrist)?;
+        let arm = self.five_dof_arm().ok_or(WristMapError::NotReducedWrist)?;
         if !self.tool_is_axial() {
             return Err(WristMapError::ToolNotAxial);
         }
@@ -236,7 +241,7 @@ impl SerialRobot {
     /// radii within ~1 mm), sampled for any other chain
     /// ([`crate::workspace::SampledWorkspace`], made once per robot).
     pub fn workspace_fan(&self, z: f64) -> Option<WorkspaceFan> {
-        if self.arm.is_some() {
+        if self.closed_form.is_some() {
             return crate::workspace::workspace_fan(&self.chain, z, 181);
         }
         self.sampled_workspace.get_or_init(|| crate::workspace::SampledWorkspace::new(&self.chain)).fan(z)
@@ -357,17 +362,17 @@ impl RobotModel for SerialRobot {
 
     fn ik(&self, target: &Pose, seed: &[f64]) -> Result<Vec<JointVector>, IkError> {
         let t = check_target(target, seed, self.dof())?;
-        match (&self.arm, &self.arm_fk) {
-            (Some(arm), Some(table)) => solve_five_dof(arm, self.arm_chain(), table, &t, seed),
-            _ => solve_dls(&self.chain, &t, seed),
+        match &self.closed_form {
+            Some(c) => solve_five_dof(&c.arm, self.arm_chain(), &c.fk, &t, seed),
+            None => solve_dls(&self.chain, &t, seed),
         }
     }
 
     fn ik_nearest(&self, target: &Pose, seed: &[f64]) -> Result<Option<JointVector>, IkError> {
         let t = check_target(target, seed, self.dof())?;
-        match (&self.arm, &self.arm_fk) {
-            (Some(arm), Some(table)) => solve_five_dof_nearest(arm, self.arm_chain(), table, &t, seed),
-            _ => Ok(solve_dls(&self.chain, &t, seed)?.into_iter().next()),
+        match &self.closed_form {
+            Some(c) => solve_five_dof_nearest(&c.arm, self.arm_chain(), &c.fk, &t, seed),
+            None => Ok(solve_dls(&self.chain, &t, seed)?.into_iter().next()),
         }
     }
 
