@@ -332,16 +332,19 @@ fn optimize_from(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, para
     with_scratch(|s| {
         let Scratch { prep, pd, start_scratch, newton, b, exact_b } = s;
         prep.prepare_problem_into(robot, path, limits, params.b_start, params.b_end, pd)?;
-        // A strictly feasible hint is the start itself; otherwise (or if
-        // Newton fails from it) the feasible start, then the blend.
+        // A strictly feasible hint is the start itself; otherwise the
+        // feasible start, then the blend. If Newton fails from an adopted
+        // hint, cold: the blend would start from the same point.
+        let mut begin = previous.map_or(Begin::Cold, Begin::Blend);
         if let Some(hint) = previous
             && prep.adopt_start(hint)
-            && let Ok(r) = solve_from_start(prep, path, params, newton, b, exact_b, Begin::Adopted)
         {
-            return Ok(r.0);
+            if let Ok(r) = solve_from_start(prep, path, params, newton, b, exact_b, Begin::Adopted) {
+                return Ok(r.0);
+            }
+            begin = Begin::Cold;
         }
         start::feasible_start_into(&prep.problem, start_scratch, &mut prep.start)?;
-        let begin = previous.map_or(Begin::Cold, Begin::Blend);
         solve_from_start(prep, path, params, newton, b, exact_b, begin).map(|(t, ..)| t)
     })
 }
