@@ -318,6 +318,31 @@ impl Cfv {
         self.nearest_centre_distance(x).map(|d| self.r0 - r - d)
     }
 
+    /// The least [`ball_margin`](Self::ball_margin) over `points` (balls of
+    /// radius `r`), to the bit; `None` when no point has one (an empty CFV).
+    /// A point with a centre within `r0 − r − least` of it cannot lower the
+    /// least so far, and one is usually found in the first few centres of
+    /// its cell (nearest its middle first), so only the points that might
+    /// are measured in full.
+    pub fn least_ball_margin(&self, points: &[Point3<f64>], r: f64) -> Option<f64> {
+        let mut least: Option<f64> = None;
+        for x in points {
+            if let Some(m) = least {
+                let reach = self.r0 - r - m;
+                // The same expression as the margin, so `≥ m` is exact.
+                if let Some(c) = self.centre_within(x, reach)
+                    && self.r0 - r - dist2(x, &c).sqrt() >= m
+                {
+                    continue;
+                }
+            }
+            if let Some(m) = self.ball_margin(x, r) {
+                least = Some(least.map_or(m, |l| l.min(m)));
+            }
+        }
+        least
+    }
+
     /// Whether every point is in the CFV.
     pub fn contains_all(&self, points: &[Point3<f64>]) -> bool {
         points.iter().all(|p| self.contains(p))
@@ -400,6 +425,33 @@ mod tests {
             inside += usize::from(swept.contains(&x));
         }
         assert!(inside > 300 && inside < 2700, "{inside} of 3000 near points inside: both branches exercised");
+    }
+
+    #[test]
+    fn the_least_ball_margin_of_a_cluster_is_the_least_of_its_points_to_the_bit() {
+        let mut seed = 99u64;
+        let r0 = 0.03;
+        // Strokes of spheres 5 mm apart, as a probe sweep leaves them.
+        let mut centres = Vec::new();
+        for _ in 0..12 {
+            let (a, d) = (Point3::new(lcg(&mut seed) * 0.5, lcg(&mut seed) * 0.5, lcg(&mut seed) * 0.2), nalgebra::Vector3::new(lcg(&mut seed), lcg(&mut seed), lcg(&mut seed)).normalize());
+            centres.extend((0..60).map(|k| a + d * (0.005 * k as f64)));
+        }
+        let cfv = Cfv::new(centres, r0).expect("cfv");
+        let (mut inside, mut outside) = (0, 0);
+        for _ in 0..2000 {
+            let mid = cfv.centres()[(lcg(&mut seed).abs() * 700.0) as usize] + nalgebra::Vector3::new(lcg(&mut seed), lcg(&mut seed), lcg(&mut seed)) * 0.02;
+            let pts: Vec<Point3<f64>> = (0..64).map(|_| mid + nalgebra::Vector3::new(lcg(&mut seed), lcg(&mut seed), lcg(&mut seed)) * 0.03).collect();
+            for r in [0.0, 0.004] {
+                let each = pts.iter().filter_map(|p| cfv.ball_margin(p, r)).fold(f64::INFINITY, f64::min);
+                let least = cfv.least_ball_margin(&pts, r).expect("non-empty");
+                assert_eq!(least.to_bits(), each.to_bits(), "cluster at {mid:?}, r = {r}");
+                if least >= 0.0 { inside += 1 } else { outside += 1 }
+            }
+        }
+        assert!(inside > 100 && outside > 100, "{inside} clusters inside, {outside} reaching out");
+        assert_eq!(Cfv::empty(r0).expect("empty").least_ball_margin(&[Point3::origin()], 0.0), None);
+        assert_eq!(cfv.least_ball_margin(&[], 0.0), None);
     }
 
     #[test]

@@ -72,6 +72,13 @@ impl FiveDofArm {
         Vector3::new(x, ca * y + sa * v.z, ca * v.z - sa * y)
     }
 
+    /// Whether rows 2 and 3 are untwisted to the bit (α = 0 exactly, as a
+    /// D-H table gives it): then R₂ and R₃ leave z unchanged, and a set's
+    /// orientation defect is known from its θ₁ alone ([`ArmPlane::defect`]).
+    fn planes_exact(&self) -> bool {
+        self.twist[1] == (0.0, 1.0) && self.twist[2] == (0.0, 1.0)
+    }
+
     /// All closed-form D-H angle sets θ (not yet offset, wrapped or range
     /// filtered) for the D-H frame-4 pose `w = T_0_4 · Rz(θ₅)`; `seed_theta1`
     /// resolves the base-axis singularity. Each with its orientation defect:
@@ -80,10 +87,22 @@ impl FiveDofArm {
     /// defect at round-off is an exact solution; a larger one is only a
     /// start for the polish.
     pub fn solve_theta(&self, w: &Isometry3<f64>, seed_theta1: f64) -> Result<Vec<([f64; 5], f64)>, IkError> {
+        let target = WristTarget::of(w);
+        let mut out = Vec::with_capacity(4);
+        for plane in self.arm_planes(&target, seed_theta1)?.into_iter().flatten() {
+            for t3 in plane.elbows() {
+                out.push(self.finish(&plane, t3));
+            }
+        }
+        Ok(out)
+    }
+
+    /// Stage 1 of [`solve_theta`](Self::solve_theta): the arm plane of each
+    /// base angle θ₁, `None` where the wrist point is out of the arm's
+    /// reach in it; `Err` when it is out of reach in every one.
+    fn arm_planes(&self, t: &WristTarget, seed_theta1: f64) -> Result<[Option<ArmPlane>; 2], IkError> {
         let [r1, r2, r3, _, _] = self.rows;
-        let o4 = w.translation.vector;
-        let z4 = w.rotation * Vector3::z();
-        let x4 = w.rotation * Vector3::x();
+        let o4 = t.o4;
         let (px, py) = (o4.x, o4.y);
         let r = px.hypot(py);
         let dk = self.delta * self.k1;
@@ -99,9 +118,9 @@ impl FiveDofArm {
             ([phi - s, phi - std::f64::consts::PI + s], 2)
         };
         let (a2, a3) = (r2.a, r3.a);
-        let mut out = Vec::with_capacity(4);
+        let mut planes = [None, None];
         let mut best_miss = f64::INFINITY;
-        for &t1 in &theta1s.0[..theta1s.1] {
+        for (slot, &t1) in planes.iter_mut().zip(&theta1s.0[..theta1s.1]) {
             let (s1, c1) = t1.sin_cos();
             let x = px * c1 + py * s1 - r1.a;
             let y = (o4.z - r1.d) * -self.k1; // −k1 = sin α₁
@@ -113,32 +132,71 @@ impl FiveDofArm {
                 best_miss = best_miss.min(miss.max(0.0));
                 continue;
             }
-            let d = d.clamp(-1.0, 1.0);
-            let t3a = d.acos();
-            let elbows = if t3a.abs() < 1e-15 { 1 } else { 2 };
-            let phi2 = y.atan2(x);
+            let t3a = d.clamp(-1.0, 1.0).acos();
             // R₁ᵀ of z₄ and x₄' (the target's x axis) on the way to frame 3.
-            let (tz, tx) = (self.rotate_back(0, s1, c1, &z4), self.rotate_back(0, s1, c1, &x4));
-            for t3 in [t3a, -t3a].into_iter().take(elbows) {
-                let (s3, c3) = t3.sin_cos();
-                let t2 = phi2 - (a3 * s3).atan2(a2 + a3 * c3);
-                let (s2, c2) = t2.sin_cos();
-                // u = R₀₃ᵀ z₄ and R₀₃ᵀ x₄', by the rows' plane rotations.
-                let u = self.rotate_back(2, s3, c3, &self.rotate_back(1, s2, c2, &tz));
-                let xu = self.rotate_back(2, s3, c3, &self.rotate_back(1, s2, c2, &tx));
-                // z₄ in frame 3 is (sα₄ s₄, −sα₄ c₄, 0).
-                let t4 = (u.x * self.s4).atan2(-u.y * self.s4);
-                let (s4, c4) = t4.sin_cos();
-                // θ₅ turns x₄ onto the target's x axis: (R₀₄ᵀ x₄')_{x,y} = (c₅, s₅).
-                let m = self.rotate_back(3, s4, c4, &xu);
-                let t5 = m.y.atan2(m.x);
-                out.push(([t1, t2, t3, t4, t5], u.z.abs()));
-            }
+            let (tz, tx) = (self.rotate_back(0, s1, c1, &t.z4), self.rotate_back(0, s1, c1, &t.x4));
+            *slot = Some(ArmPlane { t1, t3a, phi2: y.atan2(x), tz, tx });
         }
-        if out.is_empty() {
+        if planes.iter().all(Option::is_none) {
             return Err(IkError::Unreachable { distance_m: if best_miss.is_finite() { best_miss } else { 0.0 } });
         }
-        Ok(out)
+        Ok(planes)
+    }
+
+    /// Stage 2 of [`solve_theta`](Self::solve_theta): the set of one elbow
+    /// `t3` in `plane`, with its orientation defect.
+    fn finish(&self, plane: &ArmPlane, t3: f64) -> ([f64; 5], f64) {
+        let (a2, a3) = (self.rows[1].a, self.rows[2].a);
+        let (s3, c3) = t3.sin_cos();
+        let t2 = plane.phi2 - (a3 * s3).atan2(a2 + a3 * c3);
+        let (s2, c2) = t2.sin_cos();
+        // u = R₀₃ᵀ z₄ and R₀₃ᵀ x₄', by the rows' plane rotations.
+        let u = self.rotate_back(2, s3, c3, &self.rotate_back(1, s2, c2, &plane.tz));
+        let xu = self.rotate_back(2, s3, c3, &self.rotate_back(1, s2, c2, &plane.tx));
+        // z₄ in frame 3 is (sα₄ s₄, −sα₄ c₄, 0).
+        let t4 = (u.x * self.s4).atan2(-u.y * self.s4);
+        let (s4, c4) = t4.sin_cos();
+        // θ₅ turns x₄ onto the target's x axis: (R₀₄ᵀ x₄')_{x,y} = (c₅, s₅).
+        let m = self.rotate_back(3, s4, c4, &xu);
+        let t5 = m.y.atan2(m.x);
+        ([plane.t1, t2, t3, t4, t5], u.z.abs())
+    }
+}
+
+/// The frame-4 target of one IK call: its origin and its z and x axes.
+struct WristTarget {
+    o4: Vector3<f64>,
+    z4: Vector3<f64>,
+    x4: Vector3<f64>,
+}
+
+impl WristTarget {
+    fn of(w: &Isometry3<f64>) -> Self {
+        Self { o4: w.translation.vector, z4: w.rotation * Vector3::z(), x4: w.rotation * Vector3::x() }
+    }
+}
+
+/// One base angle's arm plane: θ₁, the elbow angle |θ₃|, the plane angle
+/// of the wrist point and the target's axes turned by R₁ᵀ.
+struct ArmPlane {
+    t1: f64,
+    t3a: f64,
+    phi2: f64,
+    tz: Vector3<f64>,
+    tx: Vector3<f64>,
+}
+
+impl ArmPlane {
+    /// θ₃ of each elbow (one when the arm is stretched).
+    fn elbows(&self) -> impl Iterator<Item = f64> {
+        let count = if self.t3a.abs() < 1e-15 { 1 } else { 2 };
+        [self.t3a, -self.t3a].into_iter().take(count)
+    }
+
+    /// The orientation defect of every set in this plane when
+    /// [`FiveDofArm::planes_exact`]: `(R₃ᵀ R₂ᵀ tz).z` is `tz.z` to the bit.
+    fn defect(&self) -> f64 {
+        self.tz.z.abs()
     }
 }
 
@@ -272,7 +330,7 @@ pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, table: &FkTable, target: 
 /// polishing and expanding every candidate: the closed-form candidates are
 /// ranked by their nearest in-range copy, and only the best is polished.
 /// Along a path (one IK per sample, seeded by the previous one) this is the
-/// call that matters, at about half the cost.
+/// call that matters.
 ///
 /// It takes that short way only where the ranking cannot differ from the
 /// full solve's: every candidate exact (the orientation reachable on both
@@ -282,18 +340,48 @@ pub fn solve_five_dof(arm: &FiveDofArm, chain: &Chain, table: &FkTable, target: 
 /// of the same distance to the seed; the best candidate ahead of the next by
 /// more than that, before and after its polish, which it must pass. Anywhere
 /// else it falls back to [`solve_five_dof`].
+///
+/// The candidates are visited best-first by a lower bound of their distance,
+/// θ₁'s and θ₃'s nearest copies (both known before the costly θ₂, θ₄, θ₅);
+/// one whose bound is clearly behind the best so far is never finished (a
+/// path sample usually finishes one of four). That needs each candidate's
+/// defect before it is finished: [`FiveDofArm::planes_exact`].
 pub fn solve_five_dof_nearest(arm: &FiveDofArm, chain: &Chain, table: &FkTable, target: &Isometry3<f64>, seed: &[f64]) -> Result<Option<JointVector>, IkError> {
-    let sets = joint_sets(arm, chain, target, seed)?;
+    let (offsets, w) = wrist_pose(chain, target);
     let full = || solve_five_dof(arm, chain, table, target, seed).map(|v| v.into_iter().next());
+    let wrist = WristTarget::of(&w);
+    let planes = arm.arm_planes(&wrist, seed[0] + offsets[0])?;
+    let prune = arm.planes_exact();
     // An inexact set can polish into any solution (even a copy of another
     // set's): only the full solve ranks those.
-    if sets.iter().any(|(_, defect)| *defect > EXACT_DEFECT) {
+    if prune && planes.iter().flatten().any(|p| p.defect() > EXACT_DEFECT) {
         return full();
     }
+    // (lower bound, plane, θ₃) of each candidate, best bound first.
+    let mut order: Vec<(f64, &ArmPlane, f64)> = Vec::with_capacity(4);
+    for plane in planes.iter().flatten() {
+        let base = least_copy_distance_sq(chain, 0, plane.t1 - offsets[0], seed[0]);
+        for t3 in plane.elbows() {
+            let bound = if prune { base + least_copy_distance_sq(chain, 2, t3 - offsets[2], seed[2]) } else { 0.0 };
+            order.push((bound, plane, t3));
+        }
+    }
+    order.sort_by(|a, b| a.0.total_cmp(&b.0));
     let tie = |a: f64, b: f64| (a - b).abs() <= AMBIGUOUS * (1.0 + a.min(b));
-    // (squared distance to the seed of the nearest copy, candidate).
+    // (squared distance to the seed of the nearest copy, candidate); the
+    // runner-up's distance, or the bound of one left unfinished.
     let (mut best, mut second) = ((f64::INFINITY, [0.0; 5]), f64::INFINITY);
-    for &(q, _) in &sets {
+    for (bound, plane, t3) in order {
+        // Every copy of this candidate is at least `bound` away.
+        if prune && bound > best.0 && !tie(best.0, bound) {
+            second = second.min(bound);
+            continue;
+        }
+        let (th, defect) = arm.finish(plane, t3);
+        if defect > EXACT_DEFECT {
+            return full();
+        }
+        let q: [f64; 5] = std::array::from_fn(|i| th[i] - offsets[i]);
         let Some(copy) = nearest_copy(chain, &q, seed) else { return full() };
         let Some(c) = copy else { continue };
         let d = distance_sq(&c, seed);
@@ -315,16 +403,36 @@ pub fn solve_five_dof_nearest(arm: &FiveDofArm, chain: &Chain, table: &FkTable, 
     }
 }
 
+/// The joint offsets of the arm chain (its five joints are the D-H table's)
+/// and the D-H frame-4 pose `W = T_0_4 · Rz(θ₅) = base⁻¹ · T_B_E · tool⁻¹ · flange⁻¹`.
+fn wrist_pose(chain: &Chain, target: &Isometry3<f64>) -> ([f64; 5], Isometry3<f64>) {
+    let offsets: [f64; 5] = std::array::from_fn(|i| chain.elements.get(i).map_or(0.0, |e| e.offset));
+    (offsets, chain.base.inverse() * target * chain.tool.inverse() * chain.flange.inverse())
+}
+
 /// The closed-form sets of [`FiveDofArm::solve_theta`] for `T_B_E` as joint
 /// values (θ less each joint's offset; not wrapped or range filtered), each
 /// with its orientation defect.
 fn joint_sets(arm: &FiveDofArm, chain: &Chain, target: &Isometry3<f64>, seed: &[f64]) -> Result<Vec<([f64; 5], f64)>, IkError> {
-    // The arm chain has the five joints of the D-H table.
-    let offsets: [f64; 5] = std::array::from_fn(|i| chain.elements.get(i).map_or(0.0, |e| e.offset));
-    // W = T_0_4 · Rz(θ₅) = base⁻¹ · T_B_E · tool⁻¹ · flange⁻¹.
-    let w = chain.base.inverse() * target * chain.tool.inverse() * chain.flange.inverse();
+    let (offsets, w) = wrist_pose(chain, target);
     let sets = arm.solve_theta(&w, seed[0] + offsets[0])?;
     Ok(sets.into_iter().map(|(th, defect)| (std::array::from_fn(|i| th[i] - offsets[i]), defect)).collect())
+}
+
+/// The least squared distance from `seed` of a copy of joint `j`'s value
+/// `v` that [`nearest_copy`] could keep (in the range widened by
+/// [`AMBIGUOUS`]); ∞ if there is none. A lower bound of that joint's share
+/// of a candidate's distance, before and after its polish.
+fn least_copy_distance_sq(chain: &Chain, j: usize, v: f64, seed: f64) -> f64 {
+    let l = &chain.limits.joints()[j];
+    let revolute = chain.elements[j].kind == crate::chain::JointKind::Revolute;
+    let ks: &[f64] = if revolute { &[-2.0, -1.0, 0.0, 1.0, 2.0] } else { &[0.0] };
+    let tau = std::f64::consts::TAU;
+    ks.iter()
+        .map(|k| v + tau * k)
+        .filter(|x| x - l.position_min >= -AMBIGUOUS && l.position_max - x >= -AMBIGUOUS)
+        .map(|x| (x - seed) * (x - seed))
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The orientation defect below which a closed-form set is exact (its

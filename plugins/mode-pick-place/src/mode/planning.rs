@@ -80,7 +80,7 @@ impl PickPlaceMode {
         let mut contacts = Vec::new();
         rpar_mode_kit::check_motion(robot, motion, walk, |poses, state| {
             self.cylinder.points_into(&poses.end_effector, &mut pts);
-            let margin = pts.iter().filter_map(|p| cfv.ball_margin(p, 0.0)).fold(f64::INFINITY, f64::min);
+            let margin = cfv.least_ball_margin(&pts, 0.0).unwrap_or(f64::INFINITY);
             if margin.is_finite() {
                 state.volume_margin = Some(margin);
                 if margin < 0.0 || cfv.first_outside(&pts).is_some() {
