@@ -12,6 +12,7 @@ use rpar_sdk::{IkError, JointVector, Pose, RobotModel};
 pub const BRANCH_JUMP_RAD: f64 = 0.3;
 
 /// The IK state along one path.
+#[derive(Clone)]
 pub struct BranchIk<'a> {
     robot: &'a dyn RobotModel,
     seed: Vec<f64>,
@@ -30,6 +31,17 @@ impl<'a> BranchIk<'a> {
     /// point's solution), so the first sample is checked against it too.
     pub fn continuing(robot: &'a dyn RobotModel, q: JointVector) -> Self {
         Self { robot, seed: q.as_slice().to_vec(), previous: Some(q) }
+    }
+
+    /// Whether `other` is in the same state to the bit: the next sample of
+    /// either gives the same result (the robot being the same).
+    pub fn same_state(&self, other: &Self) -> bool {
+        let bits = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        match (&self.previous, &other.previous) {
+            (Some(a), Some(b)) => bits(a.as_slice(), b.as_slice()),
+            (None, None) => bits(&self.seed, &other.seed),
+            _ => false,
+        }
     }
 
     /// The solution at `pose` on the branch, or why there is none: a branch

@@ -13,6 +13,8 @@
 //! * [`branch`]: IK along a path on one continuous branch ([`BranchIk`]):
 //!   each sample seeded by the previous one, a joint step above
 //!   [`BRANCH_JUMP_RAD`] reported as a branch jump.
+//! * [`along`]: that IK and per-sample checks on two threads, with the
+//!   one-thread result to the bit ([`sample_branch`]).
 //! * [`issues`]: failed checks merged into parameter ranges ([`IssueRuns`]).
 //! * [`motion`]: an executed motion checked like a planned path, densified
 //!   between control steps, failures as time ranges with depths.
@@ -20,6 +22,7 @@
 //!   names): points, obstacles.
 //! * [`convert`]: nalgebra ↔ parry.
 
+pub mod along;
 pub mod branch;
 pub mod cfv;
 pub mod collision;
@@ -29,6 +32,7 @@ pub mod motion;
 pub mod obstacle;
 pub mod section;
 
+pub use along::{PARALLEL_MIN_SAMPLES, Sampled, sample_branch};
 pub use branch::{BRANCH_JUMP_RAD, BranchIk};
 pub use cfv::{Cfv, CfvError};
 pub use collision::{Collider, Contact, Hit, ShapeError};

@@ -4,10 +4,26 @@
 //! checked the same way at the end-effector poses it reaches.
 
 use rpar_sdk::mode::{IssueReason, Motion, MotionCheck, SampledPath};
-use rpar_sdk::{Frame, GeometricPath, JointTable, ModeError, Pose, RobotModel};
+use rpar_sdk::{Frame, GeometricPath, JointTable, JointVector, ModeError, Pose, RobotModel};
 use rpar_mode_kit::{BranchIk, IssueRuns, MotionWalk, Violation};
 
 use super::*;
+
+/// What the checks found at one sample.
+#[derive(Default)]
+struct SampleChecks {
+    /// Link hits (self-collision, obstacles).
+    hits: Vec<IssueReason>,
+    /// The bounding cylinder leaves the CFV.
+    outside: bool,
+}
+
+/// Scratch of the per-sample checks, one per thread.
+#[derive(Default)]
+struct CheckScratch {
+    hits: Vec<rpar_mode_kit::Hit>,
+    points: Vec<nalgebra::Point3<f64>>,
+}
 
 impl PickPlaceMode {
     /// Samples the path for planning (see [`InteractionMode::sample_path`]).
@@ -18,47 +34,48 @@ impl PickPlaceMode {
         let seed0 = self.seed.clone().unwrap_or_else(|| Self::default_seed(robot));
         // The branch starts at the start point's solution, so the first
         // sample is checked against it too.
-        let mut branch = match self.solve(robot, &start, &seed0) {
+        let branch = match self.solve(robot, &start, &seed0) {
             Ok(q0) => BranchIk::continuing(robot, q0),
             Err(_) => BranchIk::new(robot, &seed0),
         };
         let n = s.len();
-        let nd = robot.dof();
-        let mut q = JointTable::zeros(n, nd);
-        let mut all_ok = true;
-        let mut poses = Vec::with_capacity(n);
+        let poses: Vec<Pose> = s.iter().map(|&sk| Pose::new(Frame::Base, Frame::EndEffector, tool_down_pose(&path.position(sk)))).collect();
         // IK runs on every sample (gap 1); the CFV and collision checks on
-        // every `stride`-th (gap = stride).
-        let mut issues = IssueRuns::new();
-        let mut pts = Vec::with_capacity(self.cylinder.point_count());
-        let mut hits = Vec::new();
+        // every `stride`-th (gap = stride). Both halves of the path at once
+        // (`sample_branch`: the same result as in order).
         let stride = self.check_stride.max(1);
-        for (k, &sk) in s.iter().enumerate() {
-            let p = path.position(sk);
-            let t = tool_down_pose(&p);
-            let pose = Pose::new(Frame::Base, Frame::EndEffector, t);
-            poses.push(pose.clone());
-            let (qk, problem) = branch.next(&pose);
-            if let Some(reason) = problem {
-                issues.push(reason, k, sk, 1);
+        let cylinder = &self.cylinder;
+        let check = |k: usize, qk: Option<&JointVector>, scratch: &mut CheckScratch| -> Result<SampleChecks, ModeError> {
+            let mut found = SampleChecks::default();
+            if !(k.is_multiple_of(stride) || k + 1 == n) {
+                return Ok(found);
+            }
+            if let (Some(v), Some(col)) = (qk, col) {
+                let fk = robot.fk(v.as_slice()).map_err(|e| rejected(e.to_string()))?;
+                col.hits(&fk.links, &mut scratch.hits);
+                found.hits = scratch.hits.iter().map(|h| h.reason()).collect();
+            }
+            cylinder.points_into(&poses[k].iso, &mut scratch.points);
+            found.outside = cfv.first_outside(&scratch.points).is_some();
+            Ok(found)
+        };
+        let sampled = rpar_mode_kit::sample_branch(branch, &poses, check)?;
+        let mut q = JointTable::zeros(n, robot.dof());
+        let mut all_ok = true;
+        let mut issues = IssueRuns::new();
+        for (k, (one, &sk)) in sampled.iter().zip(s).enumerate() {
+            if let Some(reason) = &one.problem {
+                issues.push(reason.clone(), k, sk, 1);
                 all_ok = false;
             }
-            let checked = k % stride == 0 || k + 1 == n;
-            if let Some(v) = &qk {
+            if let Some(v) = &one.q {
                 q.row_mut(k).copy_from_slice(v.as_slice());
-                if checked && let Some(col) = col {
-                    let fk = robot.fk(v.as_slice()).map_err(|e| rejected(e.to_string()))?;
-                    col.hits(&fk.links, &mut hits);
-                    for h in &hits {
-                        issues.push(h.reason(), k, sk, stride);
-                    }
-                }
             }
-            if checked {
-                self.cylinder.points_into(&t, &mut pts);
-                if cfv.first_outside(&pts).is_some() {
-                    issues.push(IssueReason::OutsideVolume, k, sk, stride);
-                }
+            for reason in &one.checked.hits {
+                issues.push(reason.clone(), k, sk, stride);
+            }
+            if one.checked.outside {
+                issues.push(IssueReason::OutsideVolume, k, sk, stride);
             }
         }
         Ok(SampledPath { s: s.to_vec(), poses, q: all_ok.then_some(q), issues: issues.into_issues() })
