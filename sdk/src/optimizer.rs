@@ -94,6 +94,32 @@ pub trait Optimizer: Send + Sync {
         self.optimize(robot, path, limits, params)
     }
 
+    /// [`optimize_warm`](Self::optimize_warm) (with `previous_b`) or
+    /// [`optimize`](Self::optimize) (without) that also runs `alongside` on
+    /// the trajectory as soon as its timing is known, while the optimiser
+    /// finishes what the timing does not depend on: a host simulates the
+    /// trajectory during that time. `alongside` runs once when the
+    /// optimisation succeeds (before this returns, possibly on another
+    /// thread, and possibly on a trajectory whose
+    /// [`t_star`](Trajectory::t_star) is not set yet), never when it fails.
+    /// Default: optimise, then call it.
+    fn optimize_alongside(
+        &self,
+        robot: &dyn RobotModel,
+        path: &JointPath,
+        limits: &Limits,
+        params: &OptimizerParams,
+        previous_b: Option<&[f64]>,
+        alongside: &(dyn Fn(&Trajectory) + Sync),
+    ) -> Result<Trajectory, PlanError> {
+        let traj = match previous_b {
+            Some(b) => self.optimize_warm(robot, path, limits, params, b)?,
+            None => self.optimize(robot, path, limits, params)?,
+        };
+        alongside(&traj);
+        Ok(traj)
+    }
+
     /// Prepares one path for many solves (MoveIt's manager / planning-context
     /// split): everything that does not depend on [`OptimizerParams`] — the
     /// path dynamics along the path (eq. 4.15–4.18), feasibility, a start —

@@ -124,13 +124,19 @@ impl PlanContext {
                 let jp = jointpath::from_samples(n, q).map_err(|e| stage("joint-path")(&e))?;
                 let params = OptimizerParams { kappa_tau: self.task.plan.kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
                 let limits = self.robot.limits();
-                let solved = match previous_b {
-                    Some(b) => self.optimizer.optimize_warm(&*self.robot, &jp, limits, &params, b),
-                    None => self.optimizer.optimize(&*self.robot, &jp, limits, &params),
+                // The simulation runs while the optimiser finishes (T*).
+                let simulated = std::sync::OnceLock::new();
+                let solved = match (previous_b, simulate) {
+                    (_, true) => self.optimizer.optimize_alongside(&*self.robot, &jp, limits, &params, previous_b, &|traj| {
+                        let _ = simulated.set(self.simulate(traj));
+                    }),
+                    (Some(b), false) => self.optimizer.optimize_warm(&*self.robot, &jp, limits, &params, b),
+                    (None, false) => self.optimizer.optimize(&*self.robot, &jp, limits, &params),
                 };
                 match solved {
                     Ok(traj) => {
-                        let sim = if simulate { Some(self.simulate(&traj)?) } else { None };
+                        // (An optimiser that never called `alongside`: simulate now.)
+                        let sim = if simulate { Some(simulated.into_inner().unwrap_or_else(|| self.simulate(&traj))?) } else { None };
                         Some((jp, traj, sim))
                     }
                     Err(rpar_sdk::PlanError::Infeasible { first_segment, last_segment, joint, constraint, excess }) => {

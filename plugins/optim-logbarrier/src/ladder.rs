@@ -63,7 +63,7 @@ pub fn solve_ladder(
             let sol = solve::solve_from(&prep, &mut b, kt, kv, params, warm, &mut ws)?;
             warm = true;
             let mut trajectory = output::build_trajectory(path, &prep.coef, &sol.b, sol.iterations, sol.certificate.map(|c| c.lower_bound));
-            trajectory.t_star = solve::t_star_for(&prep, &trajectory, &sol.b, kt, kv, &mut ws, &mut work);
+            trajectory.t_star = solve::t_star_for(&prep, trajectory.duration, &sol.b, kt, kv, &mut ws, &mut work);
             solved.push(LadderEntry { kappa_tau: kt, kappa_v: kv, trajectory, solve_us: t.elapsed().as_secs_f64() * 1e6 + setup_us });
             setup_us = 0.0;
         }
@@ -111,7 +111,7 @@ pub fn smallest_kappa_for_duration(
         if trajectory.duration < t_required {
             break;
         }
-        trajectory.t_star = solve::t_star_for(&prep, &trajectory, &sol.b, kt, kappa_v, &mut ws, &mut work);
+        trajectory.t_star = solve::t_star_for(&prep, trajectory.duration, &sol.b, kt, kappa_v, &mut ws, &mut work);
         best = Some(LadderEntry { kappa_tau: kt, kappa_v, trajectory, solve_us: t0.elapsed().as_secs_f64() * 1e6 });
     }
     Ok(best)

@@ -75,6 +75,12 @@ impl Optimizer for LogBarrierOptimizer {
         solve::optimize_warm(robot, path, limits, params, previous_b)
     }
 
+    /// T* (the exact optimum's primal–dual solve) needs only the solved b,
+    /// so `alongside` runs on a second thread next to it.
+    fn optimize_alongside(&self, robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams, previous_b: Option<&[f64]>, alongside: &(dyn Fn(&Trajectory) + Sync)) -> Result<Trajectory, PlanError> {
+        solve::optimize_alongside(robot, path, limits, params, previous_b, alongside)
+    }
+
     /// A context that evaluates the path coefficients and the feasible start
     /// ([`Prepared`]) on its first solve and reuses them for every later
     /// solve with the same end velocities (b_start, b_end).

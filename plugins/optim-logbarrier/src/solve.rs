@@ -230,7 +230,7 @@ fn solve_in_place(
 pub fn solve(prep: &Prepared, path: &JointPath, params: &OptimizerParams) -> Result<(Trajectory, Solution), PlanError> {
     coefficients::validate_params(params)?;
     with_scratch(|s| {
-        let (traj, iterations, grad_norm, certificate) = solve_from_start(prep, path, params, &mut s.newton, &mut s.b, &mut s.exact_b, Begin::Cold)?;
+        let (traj, iterations, grad_norm, certificate) = solve_from_start(prep, path, params, &mut s.newton, &mut s.b, &mut s.exact_b, Begin::Cold, None)?;
         Ok((traj, Solution { b: s.b.clone(), iterations, grad_norm, certificate }))
     })
 }
@@ -260,6 +260,7 @@ fn solve_from_start(
     b: &mut Vec<f64>,
     work: &mut ExactScratch,
     begin: Begin<'_>,
+    alongside: Option<Alongside<'_>>,
 ) -> Result<(Trajectory, usize, f64, Option<GapCertificate>), PlanError> {
     let mut solved = None;
     if let Begin::Blend(previous) = begin
@@ -276,7 +277,21 @@ fn solve_from_start(
         }
     };
     let mut traj = output::build_trajectory(path, &prep.coef, b, iterations, certificate.map(|c| c.lower_bound));
-    traj.t_star = t_star_for(prep, &traj, b, params.kappa_tau, params.kappa_v, ws, work);
+    let duration = traj.duration;
+    traj.t_star = match alongside {
+        // T* needs only b; the caller's work on the trajectory (a
+        // simulation) runs next to it.
+        Some(work_on) => std::thread::scope(|scope| {
+            let traj = &traj;
+            let other = scope.spawn(move || work_on(traj));
+            let t_star = t_star_for(prep, duration, b, params.kappa_tau, params.kappa_v, ws, work);
+            if let Err(panic) = other.join() {
+                std::panic::resume_unwind(panic);
+            }
+            t_star
+        }),
+        None => t_star_for(prep, duration, b, params.kappa_tau, params.kappa_v, ws, work),
+    };
     Ok((traj, iterations, grad_norm, certificate))
 }
 
@@ -306,28 +321,40 @@ pub(crate) fn warm_start(p: &BarrierProblem, start: &[f64], previous: &[f64], b:
 }
 
 /// T* for a trajectory of `prep` at (κ_τ, κ_v) whose solution is `b`: the
-/// cached optimum, capped at the trajectory's own duration (both are
+/// cached optimum, capped at the trajectory's own `duration` (both are
 /// feasible; the cap only removes round-off at tiny κ).
-pub(crate) fn t_star_for(prep: &Prepared, traj: &Trajectory, b: &[f64], kappa_tau: f64, kappa_v: f64, ws: &mut Workspace, work: &mut ExactScratch) -> Option<f64> {
-    prep.exact_optimum(b, kappa_tau, kappa_v, ws, work).map(|e| e.t_star.min(traj.duration))
+pub(crate) fn t_star_for(prep: &Prepared, duration: f64, b: &[f64], kappa_tau: f64, kappa_v: f64, ws: &mut Workspace, work: &mut ExactScratch) -> Option<f64> {
+    prep.exact_optimum(b, kappa_tau, kappa_v, ws, work).map(|e| e.t_star.min(duration))
 }
+
+/// The caller's work on a solved trajectory, run while T* is computed
+/// ([`Optimizer::optimize_alongside`](rpar_sdk::Optimizer::optimize_alongside)).
+pub type Alongside<'a> = &'a (dyn Fn(&Trajectory) + Sync);
 
 /// [`optimize`] warm-started from `previous` (the `b` of an earlier
 /// trajectory on the same grid, see [`warm_start`]): the same optimum to the
 /// Newton tolerance, in fewer steps after a small edit.
 pub fn optimize_warm(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams, previous: &[f64]) -> Result<Trajectory, PlanError> {
-    optimize_from(robot, path, limits, params, Some(previous))
+    optimize_from(robot, path, limits, params, Some(previous), None)
+}
+
+/// [`optimize`] (warm from `previous` when given, as [`optimize_warm`])
+/// running `alongside` on the trajectory on another thread while T* is
+/// computed: once on success, never on failure.
+pub fn optimize_alongside(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams, previous: Option<&[f64]>, alongside: Alongside<'_>) -> Result<Trajectory, PlanError> {
+    optimize_from(robot, path, limits, params, previous, Some(alongside))
 }
 
 /// The whole pipeline for one κ pair: validate, evaluate, start, solve. The
 /// working memory comes from a reusable per-thread scratch (no large
 /// allocation besides the returned trajectory once a size has been seen).
 pub fn optimize(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams) -> Result<Trajectory, PlanError> {
-    optimize_from(robot, path, limits, params, None)
+    optimize_from(robot, path, limits, params, None, None)
 }
 
-/// [`optimize`], warm-started from `previous` when given.
-fn optimize_from(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams, previous: Option<&[f64]>) -> Result<Trajectory, PlanError> {
+/// [`optimize`], warm-started from `previous` when given, with the caller's
+/// work `alongside` T*.
+fn optimize_from(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, params: &OptimizerParams, previous: Option<&[f64]>, alongside: Option<Alongside<'_>>) -> Result<Trajectory, PlanError> {
     coefficients::validate_params(params)?;
     with_scratch(|s| {
         let Scratch { prep, pd, start_scratch, newton, b, exact_b } = s;
@@ -339,12 +366,12 @@ fn optimize_from(robot: &dyn RobotModel, path: &JointPath, limits: &Limits, para
         if let Some(hint) = previous
             && prep.adopt_start(hint)
         {
-            if let Ok(r) = solve_from_start(prep, path, params, newton, b, exact_b, Begin::Adopted) {
+            if let Ok(r) = solve_from_start(prep, path, params, newton, b, exact_b, Begin::Adopted, alongside) {
                 return Ok(r.0);
             }
             begin = Begin::Cold;
         }
         start::feasible_start_into(&prep.problem, start_scratch, &mut prep.start)?;
-        solve_from_start(prep, path, params, newton, b, exact_b, begin).map(|(t, ..)| t)
+        solve_from_start(prep, path, params, newton, b, exact_b, begin, alongside).map(|(t, ..)| t)
     })
 }

@@ -196,6 +196,42 @@ fn a_warm_start_from_the_previous_edit_gives_the_cold_optimum_in_fewer_steps() {
     }
 }
 
+/// `optimize_alongside` gives the trajectory of `optimize` / `optimize_warm`
+/// to the bit, T* included, and runs the caller's work once on it (its
+/// timing, before T* is known) on success, never on failure.
+#[test]
+fn the_work_alongside_t_star_sees_the_trajectory_once_and_changes_nothing() {
+    use rpar_optim_logbarrier::solve::{optimize_alongside, optimize_warm};
+    use std::sync::Mutex;
+    let robot = load_robot("scorbot-er7", &repo_assets_root()).unwrap();
+    let lim = limits(&robot, Some(5.0));
+    let p = OptimizerParams { kappa_tau: 0.631, kappa_v: 2.51, ..OptimizerParams::default() };
+    let before = optimize(&robot, &edited_path(200, 0.15), &lim, &p).unwrap();
+    let path = edited_path(200, 0.16);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for hint in [None, Some(&before.b[..])] {
+        let plain = match hint {
+            Some(b) => optimize_warm(&robot, &path, &lim, &p, b).unwrap(),
+            None => optimize(&robot, &path, &lim, &p).unwrap(),
+        };
+        let seen = Mutex::new(Vec::new());
+        let traj = optimize_alongside(&robot, &path, &lim, &p, hint, &|t| seen.lock().unwrap().push((t.duration, bits(&t.b), std::thread::current().id()))).unwrap();
+        assert_eq!((traj.duration.to_bits(), bits(&traj.b), traj.t_star.map(f64::to_bits)), (plain.duration.to_bits(), bits(&plain.b), plain.t_star.map(f64::to_bits)));
+        assert!(traj.t_star.is_some());
+        let seen = seen.into_inner().unwrap();
+        assert_eq!(seen.len(), 1, "once");
+        assert_eq!((seen[0].0.to_bits(), &seen[0].1), (plain.duration.to_bits(), &bits(&plain.b)));
+        assert_ne!(seen[0].2, std::thread::current().id(), "on another thread, next to T*");
+    }
+    // A path no timing can follow (the upper arm held too far out for 10
+    // N·m): an error, and nothing to work on.
+    let held = joint_path_from_fns(50, |s| [0.5 * s, -HALF_PI + 0.6, 0.0, 0.0, 0.0], |_| [0.5, 0.0, 0.0, 0.0, 0.0], |_| [0.0; 5]).unwrap();
+    let calls = Mutex::new(0);
+    let err = optimize_alongside(&robot, &held, robot.limits(), &p, None, &|_| *calls.lock().unwrap() += 1).unwrap_err();
+    assert!(matches!(err, PlanError::Infeasible { .. }), "{err}");
+    assert_eq!(*calls.lock().unwrap(), 0);
+}
+
 /// The primal–dual T* steps only with the rows that are not slack over the
 /// whole box 0 ≤ b ≤ B (on the Scorbot most of them: the massless wrist's
 /// torques, joints far from their speed bound), and still ends within its
