@@ -28,6 +28,7 @@ pub mod cell;
 pub mod control;
 pub mod error;
 pub mod export;
+pub mod fork;
 pub mod frame;
 pub mod interp;
 pub mod joint;

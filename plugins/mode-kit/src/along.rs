@@ -1,5 +1,5 @@
-//! IK and per-sample checks along a path on two threads, with the result of
-//! the one-thread run to the bit.
+//! IK and per-sample checks along a path on two threads ([`rpar_sdk::fork`]),
+//! with the result of the one-thread run to the bit.
 //!
 //! [`BranchIk`] is sequential: each sample is seeded by the previous
 //! solution. But a sample's result depends only on its pose and the
@@ -16,6 +16,8 @@
 use rpar_sdk::JointVector;
 use rpar_sdk::Pose;
 use rpar_sdk::mode::IssueReason;
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::BranchIk;
 
@@ -45,8 +47,8 @@ where
     S: Default,
     C: Fn(usize, Option<&JointVector>, &mut S) -> Result<T, E> + Sync,
 {
-    let two = poses.len() >= PARALLEL_MIN_SAMPLES && std::thread::available_parallelism().is_ok_and(|n| n.get() >= 2);
-    if two { on_two_threads(branch, poses, &check).0 } else { in_order(branch, poses, 0, &check, &mut S::default()).map(|(v, _)| v) }
+    let two = poses.len() >= PARALLEL_MIN_SAMPLES && rpar_sdk::fork::helper().is_some();
+    if two { on_two_threads(branch, poses, &check, None).0 } else { in_order(branch, poses, 0, &check, &mut S::default()).map(|(v, _)| v) }
 }
 
 /// Samples `from..` of `poses` in order; also returns the branch after them.
@@ -63,77 +65,169 @@ where
     Ok((out, branch))
 }
 
-/// The second half as guessed: the branch it started from, its samples
-/// with the branch after each, and the check error that ended it early (at
-/// sample `m + samples.len()`).
+/// The second run: where it started (`from`), the branch it started from
+/// (guessed), its samples with the branch after each, and the check error
+/// that ended it early (at sample `from + samples.len()`).
 struct Guessed<'a, T, E> {
+    from: usize,
     start: BranchIk<'a>,
     samples: Vec<(Sampled<T>, BranchIk<'a>)>,
     error: Option<E>,
 }
 
-/// [`sample_branch`] on two threads; also where the true run met the
-/// guessed one: `Some(0)` the guess held, `Some(j)` after `j` samples
-/// re-run, `None` never (or the first half's check failed).
-fn on_two_threads<T, E, S, C>(branch: BranchIk<'_>, poses: &[Pose], check: &C) -> (Result<Vec<Sampled<T>>, E>, Option<usize>)
+impl<'a, T, E> Guessed<'a, T, E> {
+    /// The second run's branch before sample `k`, if it got there.
+    fn before(&self, k: usize) -> Option<&BranchIk<'a>> {
+        match k.checked_sub(self.from)? {
+            0 => Some(&self.start),
+            j => self.samples.get(j - 1).map(|(_, after)| after),
+        }
+    }
+}
+
+/// A second run shorter than this is not started.
+const MIN_SECOND_RUN: usize = 16;
+
+/// What the two runs share: where the second starts (`split`; `n` until
+/// it is chosen), how far the first has claimed samples, and a stop for the
+/// second when the first failed.
+struct Split {
+    split: AtomicUsize,
+    claimed: AtomicUsize,
+    stop: AtomicBool,
+}
+
+/// [`sample_branch`] on two threads; also where the runs met: `Some(0)` the
+/// guess held, `Some(j)` after `j` samples re-run, `None` never (or there
+/// was no second run, or the first run's check failed).
+///
+/// The first run goes from sample 0 on this thread; the second takes the
+/// middle of what is left when it starts on the helper thread
+/// ([`rpar_sdk::fork`]; how soon it starts varies), or `fixed`. The first stops where the second began (a sequentially
+/// consistent claim: it may overlap by a few samples, never leave a gap).
+fn on_two_threads<T, E, S, C>(branch: BranchIk<'_>, poses: &[Pose], check: &C, fixed: Option<usize>) -> (Result<Vec<Sampled<T>>, E>, Option<usize>)
 where
     T: Send,
     E: Send,
     S: Default,
     C: Fn(usize, Option<&JointVector>, &mut S) -> Result<T, E> + Sync,
 {
-    let m = poses.len() / 2;
-    let mut guess = branch.clone();
-    let (first, guessed) = std::thread::scope(|scope| {
-        let second = scope.spawn(move || {
-            // The guessed state at m: the start's branch after pose m − 1.
-            guess.next(&poses[m - 1]);
-            let mut run = Guessed { start: guess.clone(), samples: Vec::with_capacity(poses.len() - m), error: None };
-            let mut scratch = S::default();
-            for (k, pose) in poses.iter().enumerate().skip(m) {
-                let (q, problem) = guess.next(pose);
-                match check(k, q.as_ref(), &mut scratch) {
-                    Ok(checked) => run.samples.push((Sampled { q, problem, checked }, guess.clone())),
-                    Err(e) => {
-                        run.error = Some(e);
-                        break;
-                    }
-                }
+    let n = poses.len();
+    let shared = Split { split: AtomicUsize::new(fixed.unwrap_or(n)), claimed: AtomicUsize::new(0), stop: AtomicBool::new(false) };
+    let guess = branch.clone();
+    let (first, second) = rpar_sdk::fork::join(
+        || {
+            let first = first_run(branch, poses, check, &shared);
+            if first.is_err() {
+                shared.stop.store(true, Ordering::Relaxed);
             }
-            run
-        });
-        let first = in_order(branch, &poses[..m], 0, check, &mut S::default());
-        (first, second.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-    });
-    let (mut out, mut state) = match first {
-        Ok(first) => first,
-        Err(e) => return (Err(e), None),
-    };
-    let Guessed { start, samples, error } = guessed;
-    // Where the true run meets the guessed one: every later sample stands.
-    let mut meet = state.same_state(&start).then_some(0);
+            first
+        },
+        || second_run(guess, poses, check, &shared, fixed),
+    );
+    match first {
+        Ok((out, state)) => merge(out, state, second, poses, check),
+        Err(e) => (Err(e), None),
+    }
+}
+
+/// The first run's samples `out` (from 0, ending in branch `state`) and
+/// the second run, into the whole run, with where they met (as
+/// [`on_two_threads`]). From where the first run stopped, the second run's
+/// samples stand from the first sample before which both runs are in the
+/// same state; until then samples are re-run in order (also where the runs
+/// overlap, or where there is no second run).
+fn merge<'a, T, E, S, C>(mut out: Vec<Sampled<T>>, mut state: BranchIk<'a>, mut second: Option<Guessed<'a, T, E>>, poses: &[Pose], check: &C) -> (Result<Vec<Sampled<T>>, E>, Option<usize>)
+where
+    S: Default,
+    C: Fn(usize, Option<&JointVector>, &mut S) -> Result<T, E>,
+{
     let mut scratch = S::default();
-    let mut k = m;
-    while meet.is_none() && k < poses.len() {
+    let mut k = out.len();
+    let mut rerun = 0;
+    loop {
+        if second.as_ref().and_then(|g| g.before(k)).is_some_and(|b| state.same_state(b))
+            && let Some(Guessed { from, samples, error, .. }) = second.take()
+        {
+            out.extend(samples.into_iter().skip(k - from).map(|(s, _)| s));
+            return (error.map_or(Ok(out), Err), Some(rerun));
+        }
+        if k == poses.len() {
+            return (Ok(out), None);
+        }
         let (q, problem) = state.next(&poses[k]);
-        let checked = match check(k, q.as_ref(), &mut scratch) {
-            Ok(c) => c,
-            Err(e) => return (Err(e), meet),
-        };
-        out.push(Sampled { q, problem, checked });
-        let j = k - m;
+        match check(k, q.as_ref(), &mut scratch) {
+            Ok(checked) => out.push(Sampled { q, problem, checked }),
+            Err(e) => return (Err(e), None),
+        }
         k += 1;
-        if samples.get(j).is_some_and(|(_, after)| state.same_state(after)) {
-            meet = Some(j + 1);
+        rerun += 1;
+    }
+}
+
+/// The first run: samples from 0 until the one the second run starts at.
+fn first_run<'a, T, E, S, C>(mut branch: BranchIk<'a>, poses: &[Pose], check: &C, shared: &Split) -> Result<(Vec<Sampled<T>>, BranchIk<'a>), E>
+where
+    S: Default,
+    C: Fn(usize, Option<&JointVector>, &mut S) -> Result<T, E>,
+{
+    let mut out = Vec::with_capacity(poses.len());
+    let mut scratch = S::default();
+    for (k, pose) in poses.iter().enumerate() {
+        // Claim k, then look whether the second run starts at or before it.
+        shared.claimed.store(k + 1, Ordering::SeqCst);
+        if k >= shared.split.load(Ordering::SeqCst) {
+            break;
+        }
+        let (q, problem) = branch.next(pose);
+        let checked = check(k, q.as_ref(), &mut scratch)?;
+        out.push(Sampled { q, problem, checked });
+    }
+    Ok((out, branch))
+}
+
+/// The second run, from the middle of the samples the first has not
+/// claimed (or `fixed`), seeded by the guess: the start's branch after the
+/// sample before it. `None` when too little is left.
+fn second_run<'a, T, E, S, C>(mut guess: BranchIk<'a>, poses: &[Pose], check: &C, shared: &Split, fixed: Option<usize>) -> Option<Guessed<'a, T, E>>
+where
+    S: Default,
+    C: Fn(usize, Option<&JointVector>, &mut S) -> Result<T, E>,
+{
+    let n = poses.len();
+    let from = match fixed {
+        Some(s) => s,
+        None => {
+            let a = shared.claimed.load(Ordering::SeqCst).min(n);
+            let s = a + (n - a) / 2;
+            if n - s < MIN_SECOND_RUN {
+                return None;
+            }
+            // Every sample the first run claims from here on sees `s`.
+            shared.split.store(s, Ordering::SeqCst);
+            s
+        }
+    };
+    if from == 0 || from >= n {
+        return None;
+    }
+    guess.next(&poses[from - 1]);
+    let mut run = Guessed { from, start: guess.clone(), samples: Vec::with_capacity(n - from), error: None };
+    let mut scratch = S::default();
+    for (k, pose) in poses.iter().enumerate().skip(from) {
+        if shared.stop.load(Ordering::Relaxed) {
+            break;
+        }
+        let (q, problem) = guess.next(pose);
+        match check(k, q.as_ref(), &mut scratch) {
+            Ok(checked) => run.samples.push((Sampled { q, problem, checked }, guess.clone())),
+            Err(e) => {
+                run.error = Some(e);
+                break;
+            }
         }
     }
-    if let Some(j) = meet {
-        out.extend(samples.into_iter().skip(j).map(|(s, _)| s));
-        if let Some(e) = error {
-            return (Err(e), meet);
-        }
-    }
-    (Ok(out), meet)
+    Some(run)
 }
 
 /// The one-thread run of [`sample_branch`]: the reference it equals.
@@ -248,7 +342,7 @@ mod tests {
             let one = sample_branch_in_order(start(), &path, check(None)).expect("no failing check");
             let two = sample_branch(start(), &path, check(None)).expect("no failing check");
             assert!(same(&one, &two), "{what}");
-            let (traced, meet) = on_two_threads(start(), &path, &check(None));
+            let (traced, meet) = on_two_threads(start(), &path, &check(None), Some(n / 2));
             assert!(same(&one, &traced.expect("no failing check")) && met(meet), "{what}: met at {meet:?}");
             assert!(one.iter().all(|s| s.q.is_some()), "{what}: every sample solved");
             for fail_at in [3, n / 2 - 1, n / 2, n / 2 + 7, n - 1] {
@@ -257,6 +351,31 @@ mod tests {
                 assert_eq!(one, two, "{what}: the first failing check, in sample order");
                 assert_eq!(two, Err(format!("check failed at {fail_at}")));
             }
+        }
+    }
+
+    #[test]
+    fn overlapping_runs_gaps_and_any_timing_of_the_split_give_the_one_thread_result() {
+        let n = 160;
+        let dial = Dial::new(-1.0, 7.0);
+        let angle = |k: usize| if k < n / 2 { 5.5 * k as f64 / (n / 2 - 1) as f64 } else { 5.5 + 0.02 * (k - n / 2 + 1) as f64 };
+        let path = poses((0..n).map(angle));
+        let start = || BranchIk::new(&dial, &[0.0]);
+        let one = sample_branch_in_order(start(), &path, check(None)).expect("ok");
+        let shared = |split| Split { split: AtomicUsize::new(split), claimed: AtomicUsize::new(0), stop: AtomicBool::new(false) };
+        // The first run went past where the second began (the claim race),
+        // stopped short of it (no second run), or exactly at it.
+        for (first_end, second_from) in [(90, 70), (120, 40), (60, 100), (80, 80), (n, 30), (5, 150)] {
+            let (done, state) = first_run(start(), &path[..first_end], &check(None), &shared(n)).expect("ok");
+            let second = second_run(start(), &path, &check(None), &shared(n), Some(second_from));
+            let (whole, _) = merge(done, state, second, &path, &check(None));
+            assert!(same(&one, &whole.expect("ok")), "first run to {first_end}, second from {second_from}");
+            let (done, state) = first_run(start(), &path[..first_end], &check(None), &shared(n)).expect("ok");
+            assert!(same(&one, &merge(done, state, None::<Guessed<'_, Seen, String>>, &path, &check(None)).0.expect("ok")), "no second run");
+        }
+        // The adaptive split under whatever timing the pool gives it.
+        for _ in 0..200 {
+            assert!(same(&one, &sample_branch(start(), &path, check(None)).expect("ok")));
         }
     }
 

@@ -281,15 +281,7 @@ fn solve_from_start(
     traj.t_star = match alongside {
         // T* needs only b; the caller's work on the trajectory (a
         // simulation) runs next to it.
-        Some(work_on) => std::thread::scope(|scope| {
-            let traj = &traj;
-            let other = scope.spawn(move || work_on(traj));
-            let t_star = t_star_for(prep, duration, b, params.kappa_tau, params.kappa_v, ws, work);
-            if let Err(panic) = other.join() {
-                std::panic::resume_unwind(panic);
-            }
-            t_star
-        }),
+        Some(work_on) => rpar_sdk::fork::join(|| t_star_for(prep, duration, b, params.kappa_tau, params.kappa_v, ws, work), || work_on(&traj)).0,
         None => t_star_for(prep, duration, b, params.kappa_tau, params.kappa_v, ws, work),
     };
     Ok((traj, iterations, grad_norm, certificate))
