@@ -47,8 +47,8 @@ impl<'a> BranchIk<'a> {
     /// The solution at `pose` on the branch, or why there is none: a branch
     /// jump gives the solution *and* [`IssueReason::Unreachable`].
     pub fn next(&mut self, pose: &Pose) -> (Option<JointVector>, Option<IssueReason>) {
-        let seed = self.previous.as_ref().map(|v| v.as_slice().to_vec()).unwrap_or_else(|| self.seed.clone());
-        match self.robot.ik_nearest(pose, &seed) {
+        let seed = self.previous.as_ref().map_or(&self.seed[..], |v| v.as_slice());
+        match self.robot.ik_nearest(pose, seed) {
             Ok(Some(v)) => {
                 let jump = self.previous.as_ref().is_some_and(|p| p.iter().zip(v.iter()).any(|(a, b)| (a - b).abs() > BRANCH_JUMP_RAD));
                 self.previous = Some(v.clone());
