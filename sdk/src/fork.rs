@@ -12,7 +12,7 @@
 //! blocks.
 
 use std::sync::OnceLock;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// How long [`spin_until`] spins before giving up (the caller then blocks
@@ -34,6 +34,44 @@ pub fn helper() -> Option<&'static rayon::ThreadPool> {
         .as_ref()
 }
 
+/// How long a [`warm_up`] keeps the helper awake at most.
+pub const WARM_BUDGET: Duration = Duration::from_micros(600);
+
+/// Joins under way or about to hand the helper their share.
+static JOINING: AtomicUsize = AtomicUsize::new(0);
+
+/// A join under way, counted in [`JOINING`] until it ends (or unwinds).
+struct Joining;
+
+impl Joining {
+    fn new() -> Self {
+        JOINING.fetch_add(1, Ordering::AcqRel);
+        Self
+    }
+}
+
+impl Drop for Joining {
+    fn drop(&mut self) {
+        JOINING.fetch_sub(1, Ordering::AcqRel);
+    }
+}
+
+/// Wakes the helper ahead of a [`join`] expected within [`WARM_BUDGET`]:
+/// it spins until a join hands it work (or the budget passes), so that
+/// join's share starts at once instead of after a wake-up. What a host
+/// calls before a stage that forks; a no-op without a helper.
+pub fn warm_up() {
+    let Some(pool) = helper() else { return };
+    pool.spawn(|| {
+        let start = Instant::now();
+        while JOINING.load(Ordering::Acquire) == 0 && start.elapsed() < WARM_BUDGET {
+            for _ in 0..64 {
+                std::hint::spin_loop();
+            }
+        }
+    });
+}
+
 /// Runs `here` on this thread and `there` on the [helper](helper) at once
 /// (both here, one after the other, without a helper); a panic in either
 /// reaches the caller.
@@ -47,6 +85,8 @@ where
     };
     let done = AtomicBool::new(false);
     let mut b = None;
+    // A warming helper stops spinning and takes `there` next.
+    let _joining = Joining::new();
     let a = pool.in_place_scope(|scope| {
         let (b, done) = (&mut b, &done);
         scope.spawn(move |_| {

@@ -108,6 +108,9 @@ impl PlanContext {
     /// optimiser's tolerance.
     pub fn replan_warm(&self, mode: &dyn InteractionMode, simulate: bool, previous_b: Option<&[f64]>) -> Result<Replan, PlanFailure> {
         let req = mode.path_request().ok_or(PlanFailure::NoPath)?;
+        // The sampling and the optimiser split their work with the helper
+        // thread (`rpar_sdk::fork`): wake it while the path is fitted.
+        rpar_sdk::fork::warm_up();
         let ctx = self.mode_context();
         // A mode that fits its own path (a traced curve, §5.3.2) supplies it
         // with its segment stamps; otherwise fit the request points.
@@ -121,6 +124,8 @@ impl PlanContext {
         let mut infeasible = None;
         let plan = match (&samples.q, samples.issues.is_empty()) {
             (Some(q), true) => {
+                // (Again, while the joint path and its coefficients are formed.)
+                rpar_sdk::fork::warm_up();
                 let jp = jointpath::from_samples(n, q).map_err(|e| stage("joint-path")(&e))?;
                 let params = OptimizerParams { kappa_tau: self.task.plan.kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
                 let limits = self.robot.limits();

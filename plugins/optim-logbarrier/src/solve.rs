@@ -252,6 +252,7 @@ enum Begin<'a> {
 /// solvable path into an error. (The converse: a strictly feasible hint
 /// proves an interior that the cold start's search may miss on a very thin
 /// feasible set.)
+#[allow(clippy::too_many_arguments)] // the prepared path, the request (params, start, the caller's work) and three scratch buffers
 fn solve_from_start(
     prep: &Prepared,
     path: &JointPath,
