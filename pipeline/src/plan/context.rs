@@ -124,8 +124,11 @@ impl PlanContext {
         let mut infeasible = None;
         let plan = match (&samples.q, samples.issues.is_empty()) {
             (Some(q), true) => {
-                // (Again, while the joint path and its coefficients are formed.)
-                rpar_sdk::fork::warm_up();
+                // (Again, while the joint path and its coefficients are formed,
+                // when the simulation will run next to T*.)
+                if simulate {
+                    rpar_sdk::fork::warm_up();
+                }
                 let jp = jointpath::from_samples(n, q).map_err(|e| stage("joint-path")(&e))?;
                 let params = OptimizerParams { kappa_tau: self.task.plan.kappa_tau, kappa_v: self.task.plan.kappa_v, ..OptimizerParams::default() };
                 let limits = self.robot.limits();

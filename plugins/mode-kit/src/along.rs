@@ -104,7 +104,8 @@ struct Split {
 /// The first run goes from sample 0 on this thread; the second takes the
 /// middle of what is left when it starts on the helper thread
 /// ([`rpar_sdk::fork`]; how soon it starts varies), or `fixed`. The first stops where the second began (a sequentially
-/// consistent claim: it may overlap by a few samples, never leave a gap).
+/// consistent claim: it may overlap the second — by as many samples as it
+/// runs while the helper is between its read and its write — never leave a gap).
 fn on_two_threads<T, E, S, C>(branch: BranchIk<'_>, poses: &[Pose], check: &C, fixed: Option<usize>) -> (Result<Vec<Sampled<T>>, E>, Option<usize>)
 where
     T: Send,
