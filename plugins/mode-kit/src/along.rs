@@ -48,21 +48,7 @@ where
     C: Fn(usize, Option<&JointVector>, &mut S) -> Result<T, E> + Sync,
 {
     let two = poses.len() >= PARALLEL_MIN_SAMPLES && rpar_sdk::fork::helper().is_some();
-    if two { on_two_threads(branch, poses, &check, None).0 } else { in_order(branch, poses, 0, &check, &mut S::default()).map(|(v, _)| v) }
-}
-
-/// Samples `from..` of `poses` in order; also returns the branch after them.
-fn in_order<'a, T, E, S, C>(mut branch: BranchIk<'a>, poses: &[Pose], from: usize, check: &C, scratch: &mut S) -> Result<(Vec<Sampled<T>>, BranchIk<'a>), E>
-where
-    C: Fn(usize, Option<&JointVector>, &mut S) -> Result<T, E>,
-{
-    let mut out = Vec::with_capacity(poses.len().saturating_sub(from));
-    for (k, pose) in poses.iter().enumerate().skip(from) {
-        let (q, problem) = branch.next(pose);
-        let checked = check(k, q.as_ref(), scratch)?;
-        out.push(Sampled { q, problem, checked });
-    }
-    Ok((out, branch))
+    if two { on_two_threads(branch, poses, &check, None).0 } else { merge(Vec::new(), branch, None, poses, &check).0 }
 }
 
 /// The second run: where it started (`from`), the branch it started from
@@ -137,7 +123,8 @@ where
 /// [`on_two_threads`]). From where the first run stopped, the second run's
 /// samples stand from the first sample before which both runs are in the
 /// same state; until then samples are re-run in order (also where the runs
-/// overlap, or where there is no second run).
+/// overlap, or where there is no second run: from no samples and no second
+/// run, this is the one-thread run).
 fn merge<'a, T, E, S, C>(mut out: Vec<Sampled<T>>, mut state: BranchIk<'a>, mut second: Option<Guessed<'a, T, E>>, poses: &[Pose], check: &C) -> (Result<Vec<Sampled<T>>, E>, Option<usize>)
 where
     S: Default,
@@ -237,7 +224,7 @@ where
     S: Default,
     C: Fn(usize, Option<&JointVector>, &mut S) -> Result<T, E>,
 {
-    in_order(branch, poses, 0, &check, &mut S::default()).map(|(v, _)| v)
+    merge(Vec::new(), branch, None, poses, &check).0
 }
 
 #[cfg(test)]

@@ -279,11 +279,12 @@ fn solve_from_start(
     };
     let mut traj = output::build_trajectory(path, &prep.coef, b, iterations, certificate.map(|c| c.lower_bound));
     let duration = traj.duration;
+    let mut t_star = || t_star_for(prep, duration, b, params.kappa_tau, params.kappa_v, ws, work);
     traj.t_star = match alongside {
         // T* needs only b; the caller's work on the trajectory (a
         // simulation) runs next to it.
-        Some(work_on) => rpar_sdk::fork::join(|| t_star_for(prep, duration, b, params.kappa_tau, params.kappa_v, ws, work), || work_on(&traj)).0,
-        None => t_star_for(prep, duration, b, params.kappa_tau, params.kappa_v, ws, work),
+        Some(work_on) => rpar_sdk::fork::join(t_star, || work_on(&traj)).0,
+        None => t_star(),
     };
     Ok((traj, iterations, grad_norm, certificate))
 }

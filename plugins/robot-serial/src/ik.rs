@@ -425,14 +425,7 @@ fn joint_sets(arm: &FiveDofArm, chain: &Chain, target: &Isometry3<f64>, seed: &[
 /// of a candidate's distance, before and after its polish.
 fn least_copy_distance_sq(chain: &Chain, j: usize, v: f64, seed: f64) -> f64 {
     let l = &chain.limits.joints()[j];
-    let revolute = chain.elements[j].kind == crate::chain::JointKind::Revolute;
-    let ks: &[f64] = if revolute { &[-2.0, -1.0, 0.0, 1.0, 2.0] } else { &[0.0] };
-    let tau = std::f64::consts::TAU;
-    ks.iter()
-        .map(|k| v + tau * k)
-        .filter(|x| x - l.position_min >= -AMBIGUOUS && l.position_max - x >= -AMBIGUOUS)
-        .map(|x| (x - seed) * (x - seed))
-        .fold(f64::INFINITY, f64::min)
+    copies(chain, j, v).filter(|&x| within_widened(l, x)).map(|x| (x - seed) * (x - seed)).fold(f64::INFINITY, f64::min)
 }
 
 /// The orientation defect below which a closed-form set is exact (its
@@ -449,7 +442,6 @@ const AMBIGUOUS: f64 = 1e-9;
 /// choice is ambiguous (a copy within [`AMBIGUOUS`] of a limit, two copies
 /// that near the same distance).
 fn nearest_copy(chain: &Chain, q: &[f64], seed: &[f64]) -> Option<Option<[f64; 5]>> {
-    let tau = std::f64::consts::TAU;
     let mut out = [0.0; 5];
     let mut in_range = true;
     for (j, ((&v, l), &s)) in q.iter().zip(chain.limits.joints()).zip(seed).enumerate().take(5) {
@@ -457,11 +449,10 @@ fn nearest_copy(chain: &Chain, q: &[f64], seed: &[f64]) -> Option<Option<[f64; 5
         // choice is ambiguous. Most copies are far outside (one test; NaN
         // is outside too).
         let consider = |x: f64, best: Option<f64>| -> Result<Option<f64>, ()> {
-            let (below, above) = (x - l.position_min, l.position_max - x);
-            if !(below >= -AMBIGUOUS && above >= -AMBIGUOUS) {
+            if !within_widened(l, x) {
                 return Ok(best);
             }
-            if below <= AMBIGUOUS || above <= AMBIGUOUS {
+            if x - l.position_min <= AMBIGUOUS || l.position_max - x <= AMBIGUOUS {
                 return Err(());
             }
             match best {
@@ -470,15 +461,10 @@ fn nearest_copy(chain: &Chain, q: &[f64], seed: &[f64]) -> Option<Option<[f64; 5
                 _ => Ok(Some(x)),
             }
         };
-        // The same sums as range_variants, so the same bits (v itself for a
-        // prismatic joint); the first on a tie.
+        // The first on a tie.
         let mut best = None;
-        if chain.elements[j].kind == crate::chain::JointKind::Revolute {
-            for k in [-2.0, -1.0, 0.0, 1.0, 2.0] {
-                best = consider(v + tau * k, best).ok()?;
-            }
-        } else {
-            best = consider(v, best).ok()?;
+        for x in copies(chain, j, v) {
+            best = consider(x, best).ok()?;
         }
         match best {
             Some(x) => out[j] = x,
@@ -486,6 +472,21 @@ fn nearest_copy(chain: &Chain, q: &[f64], seed: &[f64]) -> Option<Option<[f64; 5
         }
     }
     Some(in_range.then_some(out))
+}
+
+/// The copies of joint `j`'s value `v` the closed form ranks: the sums of
+/// [`range_variants`], so the same bits — `v + 2πk`, |k| ≤ 2, for a
+/// revolute joint; `v` itself for a prismatic one.
+fn copies(chain: &Chain, j: usize, v: f64) -> impl Iterator<Item = f64> {
+    const TURNS: [f64; 5] = [-2.0, -1.0, 0.0, 1.0, 2.0];
+    let revolute = chain.elements[j].kind == crate::chain::JointKind::Revolute;
+    let turns: &[f64] = if revolute { &TURNS } else { &[] };
+    turns.iter().map(move |k| v + std::f64::consts::TAU * k).chain((!revolute).then_some(v))
+}
+
+/// Whether `x` lies in joint range `l` widened by [`AMBIGUOUS`] (NaN does not).
+fn within_widened(l: &rpar_sdk::JointLimit, x: f64) -> bool {
+    x - l.position_min >= -AMBIGUOUS && l.position_max - x >= -AMBIGUOUS
 }
 
 fn distance_sq(a: &[f64], b: &[f64]) -> f64 {
